@@ -1,0 +1,43 @@
+"""hexapod_pin: kinematics, dynamics and control of Gough-Stewart platforms, built on Pinocchio."""
+
+from .design import HexapodDesign, RigidBody
+from .design_io import load_design, save_design
+from .errors import (
+    AssemblyModeError,
+    ConvergenceError,
+    DesignError,
+    HexapodError,
+    InputError,
+    SingularityError,
+    WorkspaceError,
+)
+from .forward_kinematics import ForwardKinematicsResult, forward_kinematics
+from .kinematics import base_jacobian, inverse_kinematics, leg_velocities, platform_jacobian
+from .rotations import cardan_angles, rotation_matrix
+from .singularity import singularity_measures
+from .workspace import check_pose, workspace_margins
+
+__all__ = [
+    "AssemblyModeError",
+    "ConvergenceError",
+    "DesignError",
+    "ForwardKinematicsResult",
+    "HexapodDesign",
+    "HexapodError",
+    "InputError",
+    "RigidBody",
+    "SingularityError",
+    "WorkspaceError",
+    "base_jacobian",
+    "cardan_angles",
+    "check_pose",
+    "forward_kinematics",
+    "inverse_kinematics",
+    "leg_velocities",
+    "load_design",
+    "platform_jacobian",
+    "rotation_matrix",
+    "save_design",
+    "singularity_measures",
+    "workspace_margins",
+]

@@ -1,0 +1,417 @@
+"""Hexapod designs: geometry, leg data, drive data and the inertial data of the paper's 19 bodies.
+
+Frames (see ``docs/conventions.md``):
+
+- {B}: the base (lower platform). It coincides with the inertial frame {I} when the base is at rest.
+- {M}: the moving platform, origin at the tool centre point (TCP).
+- {L_i}: the lower support of leg i, after both U-joint rotations: origin at the U-joint centre ``u_i``,
+  ``z`` along the leg from ``u_i`` towards ``o_i``. At the design's home pose {L_i} equals the U-joint's
+  mounting frame {U_i} (:attr:`HexapodDesign.u_joint_rotations`).
+- {S_i}: the spindle, {L_i} rotated about ``z`` by the spindle angle.
+- {C_i}: the cylinder, {L_i} translated along ``z`` by the leg length ``b_i``: its origin is the upper
+  (spherical) joint centre, the loop-closure point.
+
+This module depends on numpy only, so that the hand-derived Newton-Euler reference can use it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from .errors import DesignError
+
+#: Relative tolerance for the symmetry of an inertia tensor and the triangle inequality (round-off level).
+INERTIA_RTOL = 1e-9
+#: Two anchors closer than this [m] are one point: the design would be degenerate.
+MIN_ANCHOR_DISTANCE = 1e-4
+
+
+def _array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise DesignError(name, value, f"expected numbers of shape {shape}") from e
+    if a.shape != shape:
+        raise DesignError(name, value, f"expected shape {shape}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise DesignError(name, value, "values must be finite")
+    a.setflags(write=False)
+    return a
+
+
+def _positive(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as e:
+        raise DesignError(name, value, "expected a number") from e
+    if not math.isfinite(v) or v <= 0.0:
+        raise DesignError(name, value, "must be finite and > 0")
+    return v
+
+
+@dataclass(frozen=True, eq=False)
+class RigidBody:
+    """Inertial data of one rigid body, expressed in the body's own frame.
+
+    Attributes:
+        mass: [kg], > 0.
+        com: centre of gravity in the body frame, shape ``(3,)`` [m].
+        inertia: inertia tensor about the centre of gravity, axes of the body frame, shape ``(3, 3)`` [kg m^2];
+            symmetric positive definite with principal moments obeying the triangle inequality.
+    """
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    name: str = field(default="body", compare=False)
+
+    def __post_init__(self) -> None:
+        n = self.name
+        object.__setattr__(self, "mass", _positive(f"{n}.mass", self.mass))
+        object.__setattr__(self, "com", _array(f"{n}.com", self.com, (3,)))
+        inertia = _array(f"{n}.inertia", self.inertia, (3, 3))
+        object.__setattr__(self, "inertia", inertia)
+        scale = float(np.max(np.abs(inertia)))
+        if scale == 0.0:
+            raise DesignError(f"{n}.inertia", inertia.tolist(), "must be positive definite, got zero")
+        if np.max(np.abs(inertia - inertia.T)) > INERTIA_RTOL * scale:
+            raise DesignError(f"{n}.inertia", inertia.tolist(), "must be symmetric")
+        moments = np.linalg.eigvalsh(inertia)
+        if moments[0] <= 0.0:
+            raise DesignError(f"{n}.inertia", inertia.tolist(), f"must be positive definite (moments {moments})")
+        if moments[2] > (moments[0] + moments[1]) * (1.0 + INERTIA_RTOL):
+            raise DesignError(
+                f"{n}.inertia", inertia.tolist(), f"principal moments {moments} violate the triangle inequality"
+            )
+
+    def with_name(self, name: str) -> RigidBody:
+        """The same body under another name (names appear in error messages)."""
+        return dataclasses.replace(self, name=name)
+
+    def inertia_about_origin(self) -> np.ndarray:
+        """Inertia about the body-frame origin (parallel-axis theorem), shape ``(3, 3)`` [kg m^2]."""
+        c = self.com
+        return self.inertia + self.mass * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RigidBody):
+            return NotImplemented
+        return (
+            self.mass == other.mass
+            and np.array_equal(self.com, other.com)
+            and np.array_equal(self.inertia, other.inertia)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def cylinder_inertia(mass: float, radius: float, length: float, inner_radius: float = 0.0) -> np.ndarray:
+    """Inertia about the centre of a (hollow) cylinder with its axis along ``z``, shape ``(3, 3)`` [kg m^2]."""
+    r2 = radius**2 + inner_radius**2
+    axial = 0.5 * mass * r2
+    transverse = mass * (3.0 * r2 + length**2) / 12.0
+    return np.diag([transverse, transverse, axial])
+
+
+def box_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarray:
+    """Inertia about the centre of a solid box with edge lengths ``size`` [m], shape ``(3, 3)`` [kg m^2]."""
+    x, y, z = size
+    return mass / 12.0 * np.diag([y * y + z * z, x * x + z * z, x * x + y * y])
+
+
+def _rotation_xyz(a: float, b: float, g: float) -> np.ndarray:
+    ca, sa, cb, sb, cg, sg = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(g), math.sin(g)
+    Rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    Rz = np.array([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]])
+    return Rx @ Ry @ Rz
+
+
+@dataclass(frozen=True, eq=False)
+class HexapodDesign:
+    """Everything that defines one hexapod: geometry, limits, drives and the 19 bodies' inertial data.
+
+    Attributes:
+        base_anchors: lower (U-joint) centres ``u_i`` in {B}, shape ``(6, 3)`` [m].
+        platform_anchors: upper (spherical) joint centres ``o_i`` in {M}, shape ``(6, 3)`` [m].
+        home_pose: the platform pose ``(x, y, z, alpha, beta, gamma)`` relative to {B} at which the joints
+            sit at their neutral angles, shape ``(6,)`` [m, rad]. It defines the joints' mounting axes.
+        leg_length_min, leg_length_max: the stroke, as limits of the leg length ``b_i = |o_i - u_i|`` [m].
+        u_joint_limit: largest allowed magnitude of each of the two U-joint angles [rad].
+        spherical_joint_limit: largest allowed cone angle of the leg relative to the spherical joint's
+            mounting axis [rad].
+        screw_lead: ball-screw lead, stroke per spindle revolution [m/rev]; the pitch is ``P = lead / 2 pi``.
+        support: lower support with motor stator, in {L_i}.
+        spindle: ball-screw spindle with motor rotor and coupling, in {S_i}; it spins about ``z``, so its centre
+            of gravity must lie on the axis and its inertia be axisymmetric. ``C = spindle.inertia[2, 2]``.
+        cylinder: cylinder with ball-screw nut, in {C_i} (origin at the upper joint centre).
+        platform: the upper platform, in {M}.
+        payload: the payload fixed to the platform, in {M}; its ``com`` is the paper's offset ``s``.
+        motor_torque_continuous, motor_torque_peak: the servo motor's rated torques [N m] (direct drive).
+        motor_speed_max: the motor's rated speed [rad/s]; the leg speed limit is ``P * motor_speed_max``.
+        max_condition_number: largest allowed scaled condition number of ``J_p`` in the workspace.
+        name: a label.
+    """
+
+    base_anchors: np.ndarray
+    platform_anchors: np.ndarray
+    home_pose: np.ndarray
+    leg_length_min: float
+    leg_length_max: float
+    u_joint_limit: float
+    spherical_joint_limit: float
+    screw_lead: float
+    support: RigidBody
+    spindle: RigidBody
+    cylinder: RigidBody
+    platform: RigidBody
+    payload: RigidBody
+    motor_torque_continuous: float
+    motor_torque_peak: float
+    motor_speed_max: float
+    max_condition_number: float
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
+        set_("base_anchors", _array("base_anchors", self.base_anchors, (6, 3)))
+        set_("platform_anchors", _array("platform_anchors", self.platform_anchors, (6, 3)))
+        set_("home_pose", _array("home_pose", self.home_pose, (6,)))
+        for k in (
+            "leg_length_min",
+            "leg_length_max",
+            "u_joint_limit",
+            "spherical_joint_limit",
+            "screw_lead",
+            "motor_torque_continuous",
+            "motor_torque_peak",
+            "motor_speed_max",
+            "max_condition_number",
+        ):
+            set_(k, _positive(k, getattr(self, k)))
+        for k in ("support", "spindle", "cylinder", "platform", "payload"):
+            body = getattr(self, k)
+            if not isinstance(body, RigidBody):
+                raise DesignError(k, body, "expected a RigidBody")
+            set_(k, body.with_name(k))
+        self._validate()
+
+    # ------------------------------------------------------------------ validation
+    def _validate(self) -> None:
+        if self.leg_length_min >= self.leg_length_max:
+            raise DesignError(
+                "leg_length_max", self.leg_length_max, f"must exceed leg_length_min = {self.leg_length_min}"
+            )
+        for k in ("u_joint_limit", "spherical_joint_limit"):
+            if getattr(self, k) >= math.pi / 2:
+                raise DesignError(k, getattr(self, k), "must be below pi/2 rad")
+        if self.motor_torque_peak < self.motor_torque_continuous:
+            raise DesignError(
+                "motor_torque_peak",
+                self.motor_torque_peak,
+                f"must be >= motor_torque_continuous = {self.motor_torque_continuous}",
+            )
+        if self.max_condition_number <= 1.0:
+            raise DesignError("max_condition_number", self.max_condition_number, "must be > 1")
+        if abs(self.home_pose[4]) > math.radians(80):
+            raise DesignError("home_pose", self.home_pose.tolist(), "beta too close to the Cardan singularity")
+        for k in ("base_anchors", "platform_anchors"):
+            a = getattr(self, k)
+            d = np.linalg.norm(a[:, None, :] - a[None, :, :], axis=-1) + np.eye(6)
+            if np.min(d) < MIN_ANCHOR_DISTANCE:
+                i, j = np.unravel_index(np.argmin(d), d.shape)
+                raise DesignError(k, a.tolist(), f"anchors {i} and {j} coincide (distance {d[i, j]:.3g} m)")
+            if np.linalg.matrix_rank(a - a.mean(axis=0), tol=MIN_ANCHOR_DISTANCE) < 2:
+                raise DesignError(k, a.tolist(), "anchors are collinear")
+        sp = self.spindle
+        scale = float(np.max(np.abs(sp.inertia)))
+        off = np.abs(sp.inertia - np.diag(np.diag(sp.inertia)))
+        if (
+            np.max(np.abs(sp.com[:2])) > 1e-12
+            or np.max(off) > INERTIA_RTOL * scale
+            or abs(sp.inertia[0, 0] - sp.inertia[1, 1]) > INERTIA_RTOL * scale
+        ):
+            raise DesignError(
+                "spindle",
+                {"com": sp.com.tolist(), "inertia": sp.inertia.tolist()},
+                "a spinning spindle must have its centre of gravity on z and an inertia axisymmetric about z",
+            )
+        b_home = self.home_leg_lengths
+        for i, b in enumerate(b_home):
+            if not self.leg_length_min < b < self.leg_length_max:
+                raise DesignError(
+                    "home_pose",
+                    self.home_pose.tolist(),
+                    f"leg {i} length {b:.6g} m at home is outside the stroke "
+                    f"[{self.leg_length_min}, {self.leg_length_max}] m",
+                )
+        J = self._home_jacobian()
+        cond = np.linalg.cond(J)
+        if not cond < self.max_condition_number:
+            raise DesignError(
+                "base_anchors/platform_anchors",
+                float(cond),
+                f"the home pose is singular or ill-conditioned: scaled cond(J_p) = {cond:.3g} "
+                f">= max_condition_number = {self.max_condition_number}",
+            )
+
+    # ------------------------------------------------------------------ derived data
+    @property
+    def pitch(self) -> float:
+        """Ball-screw pitch ``P``: stroke per spindle radian [m/rad]."""
+        return self.screw_lead / (2.0 * math.pi)
+
+    @property
+    def spindle_inertia(self) -> float:
+        """The paper's ``C``: spindle axial inertia with motor rotor [kg m^2]."""
+        return float(self.spindle.inertia[2, 2])
+
+    @property
+    def reflected_mass(self) -> float:
+        """``C / P^2``: the spindle inertia reflected into the leg's axial direction [kg]."""
+        return self.spindle_inertia / self.pitch**2
+
+    @property
+    def characteristic_length(self) -> float:
+        """Length that makes ``J_p`` dimensionless: mean distance of the platform anchors from the TCP [m].
+
+        The scaled Jacobian ``J_p @ diag(1, 1, 1, 1/L, 1/L, 1/L)`` maps [m/s, m/s] to [m/s]; its condition
+        number is the design's singularity measure.
+        """
+        return float(np.mean(np.linalg.norm(self.platform_anchors, axis=1)))
+
+    @cached_property
+    def home_rotation(self) -> np.ndarray:
+        """``R_BM`` at the home pose, shape ``(3, 3)``."""
+        return _rotation_xyz(*self.home_pose[3:])
+
+    @cached_property
+    def home_leg_vectors(self) -> np.ndarray:
+        """Leg vectors ``o_i - u_i`` at the home pose, in {B}, shape ``(6, 3)`` [m]."""
+        return self.home_pose[:3] + self.platform_anchors @ self.home_rotation.T - self.base_anchors
+
+    @property
+    def home_leg_lengths(self) -> np.ndarray:
+        """Leg lengths at the home pose, shape ``(6,)`` [m]."""
+        return np.linalg.norm(self.home_leg_vectors, axis=1)
+
+    @cached_property
+    def u_joint_rotations(self) -> np.ndarray:
+        """Mounting frames {U_i} of the U-joints, ``R_BU_i``, shape ``(6, 3, 3)``.
+
+        ``z`` is the leg direction at the home pose; ``x``, the first U-joint axis (fixed to the base), is
+        horizontal in {B} (perpendicular to ``z`` and to the base ``z``; tangential if the leg is vertical);
+        ``y = z x x`` is the second axis at zero angles. The leg direction in {U_i} for U-joint angles
+        ``(theta1, theta2)`` is ``Rx(theta1) Ry(theta2) e_z``.
+        """
+        R = np.empty((6, 3, 3))
+        for i, d in enumerate(self.home_leg_vectors):
+            z = d / np.linalg.norm(d)
+            x = np.cross([0.0, 0.0, 1.0], z)
+            if np.linalg.norm(x) < 1e-9:
+                x = np.cross([0.0, 0.0, 1.0], self.base_anchors[i])
+                if np.linalg.norm(x) < 1e-9:
+                    x = np.array([1.0, 0.0, 0.0])
+            x = x / np.linalg.norm(x)
+            y = np.cross(z, x)
+            R[i] = np.column_stack([x, y, z])
+        R.setflags(write=False)
+        return R
+
+    @cached_property
+    def spherical_joint_axes(self) -> np.ndarray:
+        """Mounting axes of the spherical joints in {M}: the leg directions at home, shape ``(6, 3)``."""
+        d = self.home_leg_vectors @ self.home_rotation
+        d = d / np.linalg.norm(d, axis=1, keepdims=True)
+        d.setflags(write=False)
+        return d
+
+    def _home_jacobian(self) -> np.ndarray:
+        e = self.home_leg_vectors / self.home_leg_lengths[:, None]
+        r = self.platform_anchors @ self.home_rotation.T
+        return np.hstack([e, np.cross(r, e) / self.characteristic_length])
+
+    @property
+    def body_count(self) -> int:
+        """The paper's 19 bodies: 6 supports, 6 spindles, 6 cylinders and the platform (payload fixed to it)."""
+        return 19
+
+    @property
+    def moving_mass(self) -> float:
+        """Mass of all 19 bodies plus the payload [kg]."""
+        legs = 6 * (self.support.mass + self.spindle.mass + self.cylinder.mass)
+        return legs + self.platform.mass + self.payload.mass
+
+    # ------------------------------------------------------------------ comparison and editing
+    def replace(self, **changes: Any) -> HexapodDesign:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, HexapodDesign):
+            return NotImplemented
+        for f in dataclasses.fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if isinstance(a, np.ndarray):
+                if not np.array_equal(a, b):
+                    return False
+            elif a != b:
+                return False
+        return True
+
+    __hash__ = None  # type: ignore[assignment]
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def symmetric(
+        cls,
+        *,
+        base_radius: float,
+        platform_radius: float,
+        base_pair_angle: float,
+        platform_pair_angle: float,
+        height: float,
+        base_anchor_z: float = 0.0,
+        platform_anchor_z: float = 0.0,
+        **data: Any,
+    ) -> HexapodDesign:
+        """The usual symmetric 6-6 layout.
+
+        Base anchor pairs are centred at 0, 120 and 240 deg about the base ``z``; platform anchor pairs at
+        60, 180 and 300 deg. Within a pair the anchors are ``*_pair_angle`` [rad] apart. The two legs of a base
+        pair go to the two neighbouring platform pairs. The home pose is ``(0, 0, height, 0, 0, 0)``.
+
+        Args:
+            base_radius, platform_radius: anchor circle radii [m].
+            base_pair_angle, platform_pair_angle: angular separation within an anchor pair [rad].
+            height: TCP height above {B} at home [m].
+            base_anchor_z, platform_anchor_z: anchor heights in {B} and {M} [m].
+            data: the other fields of :class:`HexapodDesign`.
+        """
+        base, plat = np.empty((6, 3)), np.empty((6, 3))
+        for k in range(3):
+            c = 2.0 * math.pi * k / 3.0
+            for j, s in enumerate((-1.0, 1.0)):
+                gb = c + s * base_pair_angle / 2.0
+                gp = c + s * (math.pi / 3.0 - platform_pair_angle / 2.0)
+                base[2 * k + j] = (base_radius * math.cos(gb), base_radius * math.sin(gb), base_anchor_z)
+                plat[2 * k + j] = (platform_radius * math.cos(gp), platform_radius * math.sin(gp), platform_anchor_z)
+        return cls(
+            base_anchors=base,
+            platform_anchors=plat,
+            home_pose=np.array([0.0, 0.0, height, 0.0, 0.0, 0.0]),
+            **data,
+        )
+
+    @classmethod
+    def default(cls) -> HexapodDesign:
+        """The reference design, modelled on the paper's test rig (see :mod:`hexapod_pin.reference_design`)."""
+        from .reference_design import reference_design
+
+        return reference_design()

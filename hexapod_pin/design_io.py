@@ -1,0 +1,263 @@
+"""Load and save designs as human-readable TOML files, units in the key names.
+
+The format (``urdf/reference_design.toml`` is an example)::
+
+    format = "hexapod_pin.design"
+    version = 1
+    name = "reference"
+
+    [geometry]
+    base_anchors_m = [[x, y, z], ...]        # 6 U-joint centres u_i in {B}
+    platform_anchors_m = [[x, y, z], ...]    # 6 spherical-joint centres o_i in {M}
+    home_pose = [x_m, y_m, z_m, alpha_rad, beta_rad, gamma_rad]
+
+    [legs]
+    length_min_m, length_max_m, u_joint_limit_rad, spherical_joint_limit_rad, screw_lead_m_per_rev
+
+    [motor]
+    torque_continuous_Nm, torque_peak_Nm, speed_max_rad_per_s
+
+    [limits]
+    max_condition_number
+
+    [bodies.support]   # also spindle, cylinder, platform, payload
+    mass_kg, com_m = [x, y, z], inertia_kg_m2 = [[...], [...], [...]]   # about the centre of gravity
+
+Angles may also be given in degrees (``*_deg`` instead of ``*_rad``, ``home_pose_deg`` with angles in
+degrees) and the motor speed in rpm (``speed_max_rpm``). Errors name the file and the key path.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from .design import HexapodDesign, RigidBody
+from .errors import DesignError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+FORMAT = "hexapod_pin.design"
+VERSION = 1
+BODIES = ("support", "spindle", "cylinder", "platform", "payload")
+
+# design field -> (section, key, unit conversions accepted: key suffix -> factor to SI)
+_SCALARS: dict[str, tuple[str, str, dict[str, float]]] = {
+    "leg_length_min": ("legs", "length_min", {"_m": 1.0}),
+    "leg_length_max": ("legs", "length_max", {"_m": 1.0}),
+    "u_joint_limit": ("legs", "u_joint_limit", {"_rad": 1.0, "_deg": math.pi / 180.0}),
+    "spherical_joint_limit": ("legs", "spherical_joint_limit", {"_rad": 1.0, "_deg": math.pi / 180.0}),
+    "screw_lead": ("legs", "screw_lead", {"_m_per_rev": 1.0}),
+    "motor_torque_continuous": ("motor", "torque_continuous", {"_Nm": 1.0}),
+    "motor_torque_peak": ("motor", "torque_peak", {"_Nm": 1.0}),
+    "motor_speed_max": ("motor", "speed_max", {"_rad_per_s": 1.0, "_rpm": math.pi / 30.0}),
+    "max_condition_number": ("limits", "max_condition_number", {"": 1.0}),
+}
+_SECTIONS = {"geometry", "legs", "motor", "limits", "bodies"}
+
+
+def _err(path: Path | str, key: str, value: Any, reason: str) -> DesignError:
+    return DesignError(f"{path}: {key}", value, reason)
+
+
+def _number(src: Path | str, key: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise _err(src, key, v, "expected a number")
+    return float(v)
+
+
+def _matrix(src: Path | str, key: str, v: Any, rows: int | None, cols: int) -> list[Any]:
+    ok = isinstance(v, list) and all(isinstance(r, list) and len(r) == cols for r in v)
+    if cols == 0:
+        ok = isinstance(v, list)
+    if not ok or (rows is not None and len(v) != rows):
+        shape = f"{rows} x {cols}" if cols else f"{rows}"
+        raise _err(src, key, v, f"expected an array of shape {shape}")
+    flat = [x for r in v for x in r] if cols else v
+    for x in flat:
+        _number(src, key, x)
+    return v
+
+
+def _pick(src: Path | str, table: dict[str, Any], section: str, key: str, units: dict[str, float]) -> float:
+    found = [(k + suf, f) for suf, f in units.items() if (k := key) + suf in table]
+    if len(found) != 1:
+        opts = " or ".join(f"{section}.{key}{s}" for s in units)
+        raise _err(src, opts, None, "missing" if not found else "given twice in different units")
+    name, factor = found[0]
+    return _number(src, f"{section}.{name}", table[name]) * factor
+
+
+def design_from_dict(data: dict[str, Any], source: Path | str = "<design>") -> HexapodDesign:
+    """Build a design from the parsed TOML mapping; errors name ``source`` and the key path."""
+    if data.get("format") != FORMAT:
+        raise _err(source, "format", data.get("format"), f"expected {FORMAT!r}")
+    if data.get("version") != VERSION:
+        raise _err(source, "version", data.get("version"), f"expected {VERSION}")
+    unknown = set(data) - _SECTIONS - {"format", "version", "name"}
+    if unknown:
+        raise _err(source, sorted(unknown)[0], data[sorted(unknown)[0]], "unknown key")
+    for s in _SECTIONS:
+        if not isinstance(data.get(s), dict):
+            raise _err(source, s, data.get(s), "missing table")
+    used: dict[str, set[str]] = {s: set() for s in _SECTIONS}
+    geo = data["geometry"]
+    fields: dict[str, Any] = {}
+    fields["base_anchors"] = _matrix(source, "geometry.base_anchors_m", geo.get("base_anchors_m"), 6, 3)
+    fields["platform_anchors"] = _matrix(source, "geometry.platform_anchors_m", geo.get("platform_anchors_m"), 6, 3)
+    used["geometry"] |= {"base_anchors_m", "platform_anchors_m"}
+    if ("home_pose" in geo) == ("home_pose_deg" in geo):
+        raise _err(source, "geometry.home_pose or geometry.home_pose_deg", None, "give exactly one")
+    key = "home_pose" if "home_pose" in geo else "home_pose_deg"
+    hp = [_number(source, f"geometry.{key}", x) for x in _matrix(source, f"geometry.{key}", geo[key], 6, 0)]
+    if key == "home_pose_deg":
+        hp = hp[:3] + [math.radians(a) for a in hp[3:]]
+    fields["home_pose"] = hp
+    used["geometry"].add(key)
+    for f, (section, k, units) in _SCALARS.items():
+        fields[f] = _pick(source, data[section], section, k, units)
+        used[section] |= {k + s for s in units}
+    bodies = data["bodies"]
+    for name in BODIES:
+        t = bodies.get(name)
+        if not isinstance(t, dict):
+            raise _err(source, f"bodies.{name}", t, "missing table")
+        extra = set(t) - {"mass_kg", "com_m", "inertia_kg_m2"}
+        if extra:
+            raise _err(source, f"bodies.{name}.{sorted(extra)[0]}", t[sorted(extra)[0]], "unknown key")
+        try:
+            fields[name] = RigidBody(
+                _number(source, f"bodies.{name}.mass_kg", t.get("mass_kg")),
+                _matrix(source, f"bodies.{name}.com_m", t.get("com_m"), 3, 0),
+                _matrix(source, f"bodies.{name}.inertia_kg_m2", t.get("inertia_kg_m2"), 3, 3),
+                name=name,
+            )
+        except DesignError as e:
+            if e.field.startswith(str(source)):
+                raise
+            sub = e.field.split(".", 1)[1]
+            suffix = {"mass": "mass_kg", "com": "com_m", "inertia": "inertia_kg_m2"}[sub]
+            raise _err(source, f"bodies.{name}.{suffix}", e.value, e.reason) from e
+    used["bodies"] = set(BODIES)
+    for s in _SECTIONS:
+        extra = set(data[s]) - used[s]
+        if extra:
+            k = sorted(extra)[0]
+            raise _err(source, f"{s}.{k}", data[s][k], "unknown key")
+    name = data.get("name", "custom")
+    if not isinstance(name, str):
+        raise _err(source, "name", name, "expected a string")
+    try:
+        return HexapodDesign(name=name, **fields)
+    except DesignError as e:
+        raise _err(source, _key_path(e.field), e.value, e.reason) from e
+
+
+def _key_path(field: str) -> str:
+    if field in _SCALARS:
+        section, k, units = _SCALARS[field]
+        return f"{section}.{k}{next(iter(units))}"
+    return {
+        "base_anchors": "geometry.base_anchors_m",
+        "platform_anchors": "geometry.platform_anchors_m",
+        "home_pose": "geometry.home_pose",
+        "spindle": "bodies.spindle",
+    }.get(field, field)
+
+
+def load_design(path: str | Path) -> HexapodDesign:
+    """Read a design file (TOML). Raises :class:`DesignError` naming the file and the key path."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise DesignError(str(path), None, f"cannot read the design file: {e.strerror}") from e
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise DesignError(str(path), None, f"not valid TOML: {e}") from e
+    return design_from_dict(data, path)
+
+
+def _t(x: float) -> str:
+    x = float(x)
+    return repr(0.0 if x == 0.0 else x)
+
+
+def _row(a: Any) -> str:
+    return "[" + ", ".join(_t(x) for x in a) + "]"
+
+
+def _rows(m: Any) -> str:
+    return "[\n" + "".join(f"    {_row(r)},\n" for r in m) + "]"
+
+
+def design_to_toml(design: HexapodDesign) -> str:
+    """The design as TOML text (deterministic; floats written to round-trip exactly)."""
+    d = design
+    deg = math.degrees
+    out = [
+        "# hexapod_pin design file. SI units; each key names its unit. Frames: {B} base, {M} platform (TCP).",
+        f'format = "{FORMAT}"',
+        f"version = {VERSION}",
+        f"name = {_quote(d.name)}",
+        "",
+        "[geometry]",
+        "# U-joint centres u_i in {B} [m]",
+        f"base_anchors_m = {_rows(d.base_anchors)}",
+        "# spherical-joint centres o_i in {M} [m]",
+        f"platform_anchors_m = {_rows(d.platform_anchors)}",
+        "# platform pose relative to {B} at which the joints are at their neutral angles [m, m, m, rad, rad, rad]",
+        f"home_pose = {_row(d.home_pose)}",
+        "",
+        "[legs]",
+        f"length_min_m = {_t(d.leg_length_min)}",
+        f"length_max_m = {_t(d.leg_length_max)}",
+        f"u_joint_limit_rad = {_t(d.u_joint_limit)}  # {deg(d.u_joint_limit):.4g} deg, each U-joint axis",
+        f"spherical_joint_limit_rad = {_t(d.spherical_joint_limit)}  # {deg(d.spherical_joint_limit):.4g} deg cone",
+        f"screw_lead_m_per_rev = {_t(d.screw_lead)}  # pitch P = {d.pitch:.6g} m/rad",
+        "",
+        "[motor]",
+        f"torque_continuous_Nm = {_t(d.motor_torque_continuous)}",
+        f"torque_peak_Nm = {_t(d.motor_torque_peak)}",
+        f"speed_max_rad_per_s = {_t(d.motor_speed_max)}  # {d.motor_speed_max * 30 / math.pi:.6g} rpm",
+        "",
+        "[limits]",
+        "# largest scaled condition number of J_p allowed in the workspace",
+        f"max_condition_number = {_t(d.max_condition_number)}",
+    ]
+    notes = {
+        "support": "lower support with motor stator, in {L_i} (origin u_i, z along the leg)",
+        "spindle": "spindle with motor rotor, in {S_i}; inertia_kg_m2[2][2] is C",
+        "cylinder": "cylinder with ball-screw nut, in {C_i} (origin at the upper joint centre)",
+        "platform": "upper platform, in {M}",
+        "payload": "payload, in {M}; com_m is the offset s",
+    }
+    for name in BODIES:
+        b: RigidBody = getattr(d, name)
+        out += [
+            "",
+            f"[bodies.{name}]",
+            f"# {notes[name]}; inertia about the centre of gravity",
+            f"mass_kg = {_t(b.mass)}",
+            f"com_m = {_row(b.com)}",
+            f"inertia_kg_m2 = {_rows(b.inertia)}",
+        ]
+    return "\n".join(out) + "\n"
+
+
+def _quote(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def save_design(design: HexapodDesign, path: str | Path) -> Path:
+    """Write the design to ``path`` as TOML (parent folders created); return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(design_to_toml(design), encoding="utf-8")
+    return path

@@ -1,0 +1,205 @@
+"""Inverse kinematics (paper eqs. 1-2) and the platform Jacobian (eqs. 16-20), vectorised over batches.
+
+Conventions (``docs/conventions.md``):
+
+- A pose is ``q = (x, y, z, alpha, beta, gamma)``: the TCP position ``t`` in {I} [m] and the Cardan angles
+  [rad] with ``T_IM = Rx(alpha) Ry(beta) Rz(gamma)``. A base pose uses the same form for {B} in {I}.
+- A twist is ``[t_dot; omega]`` in {I}: the velocity of the TCP (or of the base origin) and the angular
+  velocity, both in {I} [m/s, rad/s] (Pinocchio's [linear; angular] order).
+- Leg i runs from the U-joint centre ``u_i`` (fixed to the base) to the spherical-joint centre ``o_i``
+  (fixed to the platform): ``b_i = t + T_IM o_i - u_i`` (eq. 1, all in {I}), ``b_i = |b_i|`` (eq. 2).
+
+Every function accepts a leading batch shape ``(...)`` on ``pose`` and ``base_pose`` (broadcast together).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import as_array
+from .design import HexapodDesign
+from .rotations import angular_velocity_matrix, rotation_matrix
+
+
+@dataclass(frozen=True)
+class LegKinematics:
+    """Result of :func:`inverse_kinematics`; batch shape ``(...)`` of the poses, leg index ``i`` = 0..5.
+
+    Attributes:
+        b: leg lengths, ``(..., 6)`` [m].
+        leg_vectors: ``b_i = o_i - u_i`` in {I}, ``(..., 6, 3)`` [m].
+        unit_vectors: ``e_b,i = b_i / b_i`` in {I} (eq. 16), ``(..., 6, 3)``.
+        base_points: ``u_i`` in {I}, ``(..., 6, 3)`` [m].
+        platform_points: ``o_i`` in {I}, ``(..., 6, 3)`` [m].
+        platform_arms: ``T_IM o_i``, from the TCP to ``o_i`` in {I}, ``(..., 6, 3)`` [m].
+        base_arms: ``T_IB u_i``, from the base origin to ``u_i`` in {I}, ``(..., 6, 3)`` [m].
+        u_joint_angles: ``(theta1, theta2)`` of each U-joint, ``(..., 6, 2)`` [rad]: the leg direction in
+            the mounting frame {U_i} is ``Rx(theta1) Ry(theta2) e_z``.
+        spherical_joint_angles: cone angle of each leg against its spherical joint's mounting axis,
+            ``(..., 6)`` [rad].
+        spindle_angles: ``(b_i - leg_length_min) / P``, ``(..., 6)`` [rad].
+        R_IM: platform rotation, ``(..., 3, 3)``; R_IB: base rotation, ``(..., 3, 3)``.
+    """
+
+    b: np.ndarray
+    leg_vectors: np.ndarray
+    unit_vectors: np.ndarray
+    base_points: np.ndarray
+    platform_points: np.ndarray
+    platform_arms: np.ndarray
+    base_arms: np.ndarray
+    u_joint_angles: np.ndarray
+    spherical_joint_angles: np.ndarray
+    spindle_angles: np.ndarray
+    R_IM: np.ndarray
+    R_IB: np.ndarray
+
+
+def check_pose_array(pose: object, name: str = "pose") -> np.ndarray:
+    """Validate a pose array ``(..., 6)`` [m, rad]; raise :class:`~hexapod_pin.errors.InputError` if bad."""
+    return as_array(pose, name, (6,))
+
+
+def _poses(pose: object, base_pose: object | None) -> tuple[np.ndarray, np.ndarray | None]:
+    p = check_pose_array(pose, "pose")
+    if base_pose is None:
+        return p, None
+    z = check_pose_array(base_pose, "base_pose")
+    shape = np.broadcast_shapes(p.shape, z.shape)
+    return np.broadcast_to(p, shape), np.broadcast_to(z, shape)
+
+
+def inverse_kinematics(design: HexapodDesign, pose: object, base_pose: object | None = None) -> LegKinematics:
+    """Leg lengths and joint angles for platform poses (eqs. 1-2).
+
+    Args:
+        design: the hexapod.
+        pose: platform (TCP) pose in {I}, ``(..., 6)`` [m, rad].
+        base_pose: pose of the base {B} in {I}, ``(..., 6)`` [m, rad]; ``None`` for a base at rest at {I}.
+    Returns:
+        :class:`LegKinematics` with leg lengths, unit vectors, U-joint, spherical-joint and spindle angles.
+
+    This function computes and does not judge: use :func:`hexapod_pin.workspace.check_pose` to enforce limits.
+    """
+    p, z = _poses(pose, base_pose)
+    R_IM = rotation_matrix(p[..., 3:])
+    r = np.einsum("...jk,ik->...ij", R_IM, design.platform_anchors)  # T_IM o_i, (..., 6, 3)
+    o = p[..., None, :3] + r
+    if z is None:
+        R_IB = np.broadcast_to(np.eye(3), p.shape[:-1] + (3, 3))
+        rho = np.broadcast_to(design.base_anchors, p.shape[:-1] + (6, 3))
+        u = rho
+    else:
+        R_IB = rotation_matrix(z[..., 3:])
+        rho = np.einsum("...jk,ik->...ij", R_IB, design.base_anchors)
+        u = z[..., None, :3] + rho
+    bvec = o - u
+    b = np.linalg.norm(bvec, axis=-1)
+    e = bvec / b[..., None]
+
+    # U-joint angles: the leg direction in the mounting frame {U_i}: e_U = R_BU^T R_IB^T e_I.
+    e_B = np.einsum("...kj,...ik->...ij", R_IB, e)
+    e_U = np.einsum("ikj,...ik->...ij", design.u_joint_rotations, e_B)
+    theta1 = np.arctan2(-e_U[..., 1], e_U[..., 2])
+    theta2 = np.arctan2(e_U[..., 0], np.hypot(e_U[..., 1], e_U[..., 2]))
+    # Spherical joints: angle between the leg direction in {M} and the mounting axis.
+    e_M = np.einsum("...kj,...ik->...ij", R_IM, e)
+    n = design.spherical_joint_axes
+    sph = np.arctan2(np.linalg.norm(np.cross(e_M, n), axis=-1), np.einsum("...ij,ij->...i", e_M, n))
+    return LegKinematics(
+        b=b,
+        leg_vectors=bvec,
+        unit_vectors=e,
+        base_points=u,
+        platform_points=o,
+        platform_arms=r,
+        base_arms=rho,
+        u_joint_angles=np.stack([theta1, theta2], axis=-1),
+        spherical_joint_angles=sph,
+        spindle_angles=(b - design.leg_length_min) / design.pitch,
+        R_IM=R_IM,
+        R_IB=R_IB,
+    )
+
+
+def leg_lengths(design: HexapodDesign, pose: object, base_pose: object | None = None) -> np.ndarray:
+    """Leg lengths ``b``, ``(..., 6)`` [m] (eqs. 1-2); see :func:`inverse_kinematics`."""
+    return inverse_kinematics(design, pose, base_pose).b
+
+
+def _jacobian_rows(e: np.ndarray, arms: np.ndarray) -> np.ndarray:
+    return np.concatenate([e, np.cross(arms, e)], axis=-1)
+
+
+def platform_jacobian(
+    design: HexapodDesign, pose: object, base_pose: object | None = None, *, legs: LegKinematics | None = None
+) -> np.ndarray:
+    """The platform Jacobian ``J_p`` of eq. (20): ``b_dot = J_p @ [t_dot; omega]`` (base at rest).
+
+    Row i is ``[e_i^T, ((T_IM o_i) x e_i)^T]``, which equals eq. (20)'s
+    ``(1/b_i) [(t - u_i + T_IM o_i)^T, (o~_i (t - u_i))^T]``.
+
+    Args:
+        pose, base_pose: as in :func:`inverse_kinematics`.
+        legs: a precomputed :class:`LegKinematics` for the same poses, to skip the IK.
+    Returns:
+        ``J_p``, ``(..., 6, 6)``; columns 0-2 [m/m], columns 3-5 [m/rad]; twist in {I}.
+    """
+    k = legs if legs is not None else inverse_kinematics(design, pose, base_pose)
+    return _jacobian_rows(k.unit_vectors, k.platform_arms)
+
+
+def base_jacobian(
+    design: HexapodDesign, pose: object, base_pose: object | None = None, *, legs: LegKinematics | None = None
+) -> np.ndarray:
+    """``J_B`` with ``b_dot = J_p @ V_p - J_B @ V_B`` for a moving base.
+
+    ``V_B = [velocity of the base origin; omega_B]`` in {I}. Row i is ``[e_i^T, ((T_IB u_i) x e_i)^T]``.
+    Returns ``(..., 6, 6)``.
+    """
+    k = legs if legs is not None else inverse_kinematics(design, pose, base_pose)
+    return _jacobian_rows(k.unit_vectors, k.base_arms)
+
+
+def scaled_jacobian(design: HexapodDesign, J_p: np.ndarray) -> np.ndarray:
+    """Dimensionless ``J_p diag(1, 1, 1, 1/L, 1/L, 1/L)`` with ``L`` the design's characteristic length."""
+    scale = np.array([1.0, 1.0, 1.0, *(3 * [1.0 / design.characteristic_length])])
+    return J_p * scale
+
+
+def leg_velocities(
+    design: HexapodDesign,
+    pose: object,
+    twist: object,
+    base_pose: object | None = None,
+    base_twist: object | None = None,
+) -> np.ndarray:
+    """Leg length rates ``b_dot``, ``(..., 6)`` [m/s], from the platform twist (and the base twist).
+
+    Args:
+        twist: platform twist ``[t_dot; omega]`` in {I}, ``(..., 6)`` [m/s, rad/s].
+        base_twist: base twist ``[velocity of the base origin; omega_B]`` in {I}, ``(..., 6)``, or ``None``.
+    """
+    k = inverse_kinematics(design, pose, base_pose)
+    V = as_array(twist, "twist", (6,))
+    bd = np.einsum("...ij,...j->...i", platform_jacobian(design, pose, legs=k), V)
+    if base_twist is not None:
+        Vb = as_array(base_twist, "base_twist", (6,))
+        bd = bd - np.einsum("...ij,...j->...i", base_jacobian(design, pose, legs=k), Vb)
+    return bd
+
+
+def twist_from_pose_rate(pose: object, pose_rate: object) -> np.ndarray:
+    """Twist ``[t_dot; omega]`` in {I} from the pose rate ``(x_dot, ..., gamma_dot)``; ``(..., 6)``."""
+    p = check_pose_array(pose)
+    pd = as_array(pose_rate, "pose_rate", (6,))
+    E = angular_velocity_matrix(p[..., 3:])
+    return np.concatenate([pd[..., :3], np.einsum("...ij,...j->...i", E, pd[..., 3:])], axis=-1)
+
+
+def pose_transform(pose: object) -> tuple[np.ndarray, np.ndarray]:
+    """``(R, t)`` of a pose ``(..., 6)``: rotation ``(..., 3, 3)`` and translation ``(..., 3)`` [m]."""
+    p = check_pose_array(pose)
+    return rotation_matrix(p[..., 3:]), p[..., :3].copy()

@@ -1,0 +1,294 @@
+"""Generate the hexapod's URDF: an open kinematic tree, closed later by six point constraints.
+
+Tree (leg index ``i`` = 0..5; every name below is a link, indented under its parent with the joint):
+
+    world
+    ├─ base                      base_joint: fixed, or floating for a moving base (``moving_base=True``)
+    │  └─ leg{i}_cross           leg{i}_u1: revolute about x of the mounting frame {U_i}, origin at u_i
+    │     └─ leg{i}_support      leg{i}_u2: revolute about y (the U-joint's second axis); frame {L_i}
+    │        ├─ leg{i}_cylinder  leg{i}_prismatic: prismatic along z; its position IS the leg length b [m]
+    │        │  └─ leg{i}_tip    fixed, at the upper joint centre (loop-closure point, cylinder side)
+    │        └─ leg{i}_spindle   leg{i}_spindle: revolute about z, <mimic> of leg{i}_prismatic:
+    │                            phi = (b - leg_length_min) / P
+    └─ platform                  platform_joint: floating, the platform pose in {I}; frame {M} at the TCP
+       ├─ payload                fixed, frame {M}; inertial at the payload's centre of gravity s
+       └─ leg{i}_anchor          fixed, at o_i (loop-closure point, platform side)
+
+Pinocchio visits sibling joints in name order and needs a mimic's leader before the mimic: hence the names
+``leg{i}_prismatic`` < ``leg{i}_spindle``.
+
+The output is deterministic (fixed order, shortest round-trip float formatting), so the committed
+``urdf/hexapod.urdf`` can be compared byte for byte. Regenerate it with ``python -m hexapod_pin.urdf``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from .design import HexapodDesign, RigidBody
+
+#: Visual sizes [m]: purely cosmetic, derived from nothing dynamic.
+VISUAL = {
+    "base_thickness": 0.03,
+    "base_margin": 0.05,
+    "platform_thickness": 0.025,
+    "joint_radius": 0.03,
+    "motor_radius": 0.05,
+    "motor_length": 0.25,
+    "spindle_radius": 0.016,
+    "cylinder_radius": 0.035,
+}
+
+REPO_URDF = Path(__file__).resolve().parent.parent / "urdf"
+
+
+def _f(x: float) -> str:
+    """Shortest round-trip text of a float; ``-0.0`` written as ``0.0``."""
+    x = float(x)
+    if x == 0.0:
+        x = 0.0
+    return repr(x)
+
+
+def _v(a: Sequence[float]) -> str:
+    return " ".join(_f(x) for x in a)
+
+
+def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
+    """URDF roll-pitch-yaw ``(r, p, y)`` with ``R = Rz(y) Ry(p) Rx(r)`` [rad]."""
+    p = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    r = math.atan2(R[2, 1], R[2, 2])
+    y = math.atan2(R[1, 0], R[0, 0])
+    return np.array([r, p, y])
+
+
+def _origin(xyz: Sequence[float] = (0, 0, 0), rpy: Sequence[float] = (0, 0, 0)) -> str:
+    return f'<origin xyz="{_v(xyz)}" rpy="{_v(rpy)}"/>'
+
+
+_INERTIA_TERMS = (
+    ("x", "x", 0, 0),
+    ("x", "y", 0, 1),
+    ("x", "z", 0, 2),
+    ("y", "y", 1, 1),
+    ("y", "z", 1, 2),
+    ("z", "z", 2, 2),
+)
+
+
+def _inertial(body: RigidBody) -> list[str]:
+    inertia = body.inertia
+    return [
+        "    <inertial>",
+        f"      {_origin(body.com)}",
+        f'      <mass value="{_f(body.mass)}"/>',
+        "      <inertia " + " ".join(f'i{a}{b}="{_f(inertia[i, j])}"' for a, b, i, j in _INERTIA_TERMS) + "/>",
+        "    </inertial>",
+    ]
+
+
+def _visual(geometry: str, material: str, xyz: Sequence[float] = (0, 0, 0)) -> list[str]:
+    return [
+        "    <visual>",
+        f"      {_origin(xyz)}",
+        f"      <geometry>{geometry}</geometry>",
+        f'      <material name="{material}"/>',
+        "    </visual>",
+    ]
+
+
+def _link(name: str, body: RigidBody | None = None, visuals: Sequence[list[str]] = ()) -> list[str]:
+    lines = [f"  <link name={quoteattr(name)}>"]
+    if body is not None:
+        lines += _inertial(body)
+    for v in visuals:
+        lines += v
+    lines.append("  </link>")
+    return lines
+
+
+def _joint(
+    name: str,
+    kind: str,
+    parent: str,
+    child: str,
+    xyz: Sequence[float] = (0, 0, 0),
+    rpy: Sequence[float] = (0, 0, 0),
+    axis: Sequence[float] | None = None,
+    limit: tuple[float, float, float, float] | None = None,
+    mimic: tuple[str, float, float] | None = None,
+) -> list[str]:
+    lines = [
+        f'  <joint name="{name}" type="{kind}">',
+        f'    <parent link="{parent}"/>',
+        f'    <child link="{child}"/>',
+        f"    {_origin(xyz, rpy)}",
+    ]
+    if axis is not None:
+        lines.append(f'    <axis xyz="{_v(axis)}"/>')
+    if limit is not None:
+        lo, hi, effort, velocity = limit
+        lines.append(f'    <limit lower="{_f(lo)}" upper="{_f(hi)}" effort="{_f(effort)}" velocity="{_f(velocity)}"/>')
+    if mimic is not None:
+        joint, mult, off = mimic
+        lines.append(f'    <mimic joint="{joint}" multiplier="{_f(mult)}" offset="{_f(off)}"/>')
+    lines.append("  </joint>")
+    return lines
+
+
+def _cylinder(radius: float, length: float) -> str:
+    return f'<cylinder radius="{_f(radius)}" length="{_f(length)}"/>'
+
+
+def _sphere(radius: float) -> str:
+    return f'<sphere radius="{_f(radius)}"/>'
+
+
+MATERIALS = {
+    "base_grey": "0.55 0.57 0.6 1",
+    "platform_blue": "0.2 0.4 0.75 1",
+    "payload_orange": "0.9 0.55 0.15 1",
+    "motor_black": "0.12 0.12 0.14 1",
+    "spindle_steel": "0.75 0.75 0.78 1",
+    "cylinder_silver": "0.85 0.86 0.88 1",
+    "joint_red": "0.8 0.2 0.2 1",
+}
+
+
+def urdf_string(design: HexapodDesign, *, moving_base: bool = False, robot_name: str = "hexapod") -> str:
+    """The URDF of ``design`` as text.
+
+    Args:
+        design: the hexapod.
+        moving_base: make ``base_joint`` floating (the base's prescribed 6-DOF motion, the paper's ``z``).
+        robot_name: the ``<robot name>``.
+    """
+    V = VISUAL
+    P = design.pitch
+    b_min, b_max = design.leg_length_min, design.leg_length_max
+    lines = [
+        '<?xml version="1.0"?>',
+        f"<!-- Generated by hexapod_pin.urdf from design {design.name!r}; do not edit: "
+        "regenerate with `python -m hexapod_pin.urdf`. -->",
+        f"<robot name={quoteattr(robot_name)}>",
+    ]
+    for m, rgba in MATERIALS.items():
+        lines.append(f'  <material name="{m}"><color rgba="{rgba}"/></material>')
+    base_r = float(np.max(np.linalg.norm(design.base_anchors[:, :2], axis=1))) + V["base_margin"]
+    plat_r = float(np.max(np.linalg.norm(design.platform_anchors[:, :2], axis=1))) + V["base_margin"]
+    base_top = float(np.min(design.base_anchors[:, 2])) - V["joint_radius"]
+    lines += _link("world")
+    lines += _joint("base_joint", "floating" if moving_base else "fixed", "world", "base")
+    lines += _link(
+        "base",
+        visuals=[
+            _visual(_cylinder(base_r, V["base_thickness"]), "base_grey", (0, 0, base_top - V["base_thickness"] / 2))
+        ],
+    )
+    speed = design.motor_speed_max
+    torque = design.motor_torque_peak
+    for i in range(6):
+        leg = f"leg{i}"
+        rpy = matrix_to_rpy(design.u_joint_rotations[i])
+        ul = design.u_joint_limit
+        lines += _joint(
+            f"{leg}_u1", "revolute", "base", f"{leg}_cross", design.base_anchors[i], rpy, (1, 0, 0), (-ul, ul, 0, 0)
+        )
+        lines += _link(f"{leg}_cross", visuals=[_visual(_sphere(V["joint_radius"]), "joint_red")])
+        lines += _joint(
+            f"{leg}_u2", "revolute", f"{leg}_cross", f"{leg}_support", axis=(0, 1, 0), limit=(-ul, ul, 0, 0)
+        )
+        lines += _link(
+            f"{leg}_support",
+            design.support,
+            [_visual(_cylinder(V["motor_radius"], V["motor_length"]), "motor_black", (0, 0, design.support.com[2]))],
+        )
+        lines += _joint(
+            f"{leg}_prismatic",
+            "prismatic",
+            f"{leg}_support",
+            f"{leg}_cylinder",
+            axis=(0, 0, 1),
+            limit=(b_min, b_max, torque / P, speed * P),
+        )
+        cyl_len = -2.0 * design.cylinder.com[2]
+        lines += _link(
+            f"{leg}_cylinder",
+            design.cylinder,
+            [
+                _visual(_cylinder(V["cylinder_radius"], cyl_len), "cylinder_silver", (0, 0, design.cylinder.com[2])),
+                _visual(_sphere(V["joint_radius"]), "joint_red"),
+            ],
+        )
+        lines += _joint(f"{leg}_tip_joint", "fixed", f"{leg}_cylinder", f"{leg}_tip")
+        lines += _link(f"{leg}_tip")
+        lines += _joint(
+            f"{leg}_spindle",
+            "revolute",
+            f"{leg}_support",
+            f"{leg}_spindle",
+            axis=(0, 0, 1),
+            limit=(0.0, (b_max - b_min) / P, torque, speed),
+            mimic=(f"{leg}_prismatic", 1.0 / P, -b_min / P),
+        )
+        spindle_len = 2.0 * (design.spindle.com[2] - V["motor_length"] / 2) + V["motor_length"] / 2
+        lines += _link(
+            f"{leg}_spindle",
+            design.spindle,
+            [_visual(_cylinder(V["spindle_radius"], spindle_len), "spindle_steel", (0, 0, design.spindle.com[2]))],
+        )
+    lines += _joint("platform_joint", "floating", "world", "platform")
+    lines += _link(
+        "platform",
+        design.platform,
+        [_visual(_cylinder(plat_r, V["platform_thickness"]), "platform_blue", (0, 0, -V["platform_thickness"] / 2))],
+    )
+    lines += _joint("payload_joint", "fixed", "platform", "payload")
+    box = np.cbrt(design.payload.mass / 500.0)  # a box of 500 kg/m^3 (an instrument housing), visual only
+    lines += _link(
+        "payload",
+        design.payload,
+        [_visual(f'<box size="{_v((box, box, box))}"/>', "payload_orange", design.payload.com)],
+    )
+    for i in range(6):
+        lines += _joint(f"leg{i}_anchor_joint", "fixed", "platform", f"leg{i}_anchor", design.platform_anchors[i])
+        lines += _link(f"leg{i}_anchor")
+    lines.append("</robot>")
+    return "\n".join(lines) + "\n"
+
+
+def write_urdf(design: HexapodDesign, path: str | Path, *, moving_base: bool = False) -> Path:
+    """Write :func:`urdf_string` to ``path`` (parent folders created); return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(urdf_string(design, moving_base=moving_base), encoding="utf-8")
+    return path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m hexapod_pin.urdf``: regenerate ``urdf/hexapod.urdf`` (or the URDF of a design file)."""
+    from .design_io import load_design, save_design
+
+    ap = argparse.ArgumentParser(prog="python -m hexapod_pin.urdf", description=main.__doc__)
+    ap.add_argument("--design", type=Path, help="design file (TOML); default: the reference design")
+    ap.add_argument("-o", "--output", type=Path, help="output URDF (default: urdf/hexapod.urdf)")
+    ap.add_argument("--moving-base", action="store_true", help="floating base joint")
+    args = ap.parse_args(argv)
+    design = load_design(args.design) if args.design else HexapodDesign.default()
+    out = args.output or REPO_URDF / "hexapod.urdf"
+    write_urdf(design, out, moving_base=args.moving_base)
+    print(f"wrote {out}")
+    if args.design is None and args.output is None:
+        toml = save_design(design, REPO_URDF / "reference_design.toml")
+        print(f"wrote {toml}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
