@@ -1,0 +1,65 @@
+"""The project's own promises: README's commands are what CI runs, and the main job works."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+import hexapod_pin
+from hexapod_pin.__main__ import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _readme_commands() -> list[str]:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Two commands", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```sh\n(.+?)\n```", section, flags=re.S)
+
+
+def test_readme_has_exactly_two_commands_and_ci_runs_the_second():
+    commands = _readme_commands()
+    assert len(commands) == 2
+    assert "python -m hexapod_pin" in commands[0]
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    assert commands[1] in ci, ".ci/run must run README's test command exactly"
+
+
+def test_main_job_prints_the_home_summary(capsys):
+    assert main([]) == 0
+    out = capsys.readouterr().out
+    assert "leg lengths b [m]" in out and "cond(J_p)" in out and "pose error" in out
+
+
+def test_main_job_reads_a_design_file(capsys):
+    assert main([str(ROOT / "urdf" / "reference_design.toml")]) == 0
+    assert "'reference'" in capsys.readouterr().out
+
+
+def test_public_names_exist():
+    for name in (
+        "HexapodDesign",
+        "inverse_kinematics",
+        "platform_jacobian",
+        "forward_kinematics",
+        "rotation_matrix",
+        "HexapodError",
+        "WorkspaceError",
+        "SingularityError",
+        "ConvergenceError",
+    ):
+        assert name in hexapod_pin.__all__ and hasattr(hexapod_pin, name)
+
+
+@pytest.mark.parametrize("name", ["WorkspaceError", "SingularityError", "InputError", "DesignError"])
+def test_value_errors(name):
+    cls = getattr(hexapod_pin, name)
+    assert issubclass(cls, hexapod_pin.HexapodError) and issubclass(cls, ValueError)
+
+
+@pytest.mark.parametrize("name", ["ConvergenceError", "AssemblyModeError"])
+def test_runtime_errors(name):
+    cls = getattr(hexapod_pin, name)
+    assert issubclass(cls, hexapod_pin.HexapodError) and issubclass(cls, RuntimeError)
