@@ -289,12 +289,16 @@ class HexapodDesign:
     @cached_property
     def home_rotation(self) -> np.ndarray:
         """``R_BM`` at the home pose, shape ``(3, 3)``."""
-        return _rotation_xyz(*self.home_pose[3:])
+        R = _rotation_xyz(*self.home_pose[3:])
+        R.setflags(write=False)
+        return R
 
     @cached_property
     def home_leg_vectors(self) -> np.ndarray:
         """Leg vectors ``o_i - u_i`` at the home pose, in {B}, shape ``(6, 3)`` [m]."""
-        return self.home_pose[:3] + self.platform_anchors @ self.home_rotation.T - self.base_anchors
+        d = self.home_pose[:3] + self.platform_anchors @ self.home_rotation.T - self.base_anchors
+        d.setflags(write=False)
+        return d
 
     @property
     def home_leg_lengths(self) -> np.ndarray:

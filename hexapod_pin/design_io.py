@@ -29,6 +29,7 @@ degrees) and the motor speed in rpm (``speed_max_rpm``). Errors name the file an
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -84,20 +85,21 @@ def _matrix(src: Path | str, key: str, v: Any, rows: int | None, cols: int) -> l
     return v
 
 
-def _pick(src: Path | str, table: dict[str, Any], section: str, key: str, units: dict[str, float]) -> float:
-    found = [(k + suf, f) for suf, f in units.items() if (k := key) + suf in table]
+def _pick(src: Path | str, table: dict[str, Any], section: str, key: str, units: dict[str, float]) -> tuple[float, str]:
+    """The value in SI and the key it was read from."""
+    found = [(key + suf, f) for suf, f in units.items() if key + suf in table]
     if len(found) != 1:
         opts = " or ".join(f"{section}.{key}{s}" for s in units)
         raise _err(src, opts, None, "missing" if not found else "given twice in different units")
     name, factor = found[0]
-    return _number(src, f"{section}.{name}", table[name]) * factor
+    return _number(src, f"{section}.{name}", table[name]) * factor, f"{section}.{name}"
 
 
 def design_from_dict(data: dict[str, Any], source: Path | str = "<design>") -> HexapodDesign:
     """Build a design from the parsed TOML mapping; errors name ``source`` and the key path."""
     if data.get("format") != FORMAT:
         raise _err(source, "format", data.get("format"), f"expected {FORMAT!r}")
-    if data.get("version") != VERSION:
+    if type(data.get("version")) is not int or data.get("version") != VERSION:
         raise _err(source, "version", data.get("version"), f"expected {VERSION}")
     unknown = set(data) - _SECTIONS - {"format", "version", "name"}
     if unknown:
@@ -106,6 +108,12 @@ def design_from_dict(data: dict[str, Any], source: Path | str = "<design>") -> H
         if not isinstance(data.get(s), dict):
             raise _err(source, s, data.get(s), "missing table")
     used: dict[str, set[str]] = {s: set() for s in _SECTIONS}
+    key_of: dict[str, str] = {  # design field -> the key path it was read from
+        "base_anchors": "geometry.base_anchors_m",
+        "platform_anchors": "geometry.platform_anchors_m",
+        "base_anchors/platform_anchors": "geometry.base_anchors_m / geometry.platform_anchors_m",
+        "spindle": "bodies.spindle",
+    }
     geo = data["geometry"]
     fields: dict[str, Any] = {}
     fields["base_anchors"] = _matrix(source, "geometry.base_anchors_m", geo.get("base_anchors_m"), 6, 3)
@@ -119,8 +127,9 @@ def design_from_dict(data: dict[str, Any], source: Path | str = "<design>") -> H
         hp = hp[:3] + [math.radians(a) for a in hp[3:]]
     fields["home_pose"] = hp
     used["geometry"].add(key)
+    key_of["home_pose"] = f"geometry.{key}"
     for f, (section, k, units) in _SCALARS.items():
-        fields[f] = _pick(source, data[section], section, k, units)
+        fields[f], key_of[f] = _pick(source, data[section], section, k, units)
         used[section] |= {k + s for s in units}
     bodies = data["bodies"]
     for name in BODIES:
@@ -155,19 +164,19 @@ def design_from_dict(data: dict[str, Any], source: Path | str = "<design>") -> H
     try:
         return HexapodDesign(name=name, **fields)
     except DesignError as e:
-        raise _err(source, _key_path(e.field), e.value, e.reason) from e
+        key = key_of.get(e.field, e.field)
+        value = _raw(data, key, e.value)
+        raise _err(source, key, value, e.reason) from e
 
 
-def _key_path(field: str) -> str:
-    if field in _SCALARS:
-        section, k, units = _SCALARS[field]
-        return f"{section}.{k}{next(iter(units))}"
-    return {
-        "base_anchors": "geometry.base_anchors_m",
-        "platform_anchors": "geometry.platform_anchors_m",
-        "home_pose": "geometry.home_pose",
-        "spindle": "bodies.spindle",
-    }.get(field, field)
+def _raw(data: dict[str, Any], key: str, default: Any) -> Any:
+    """The value at a dotted key path as written in the file (in the file's unit), else ``default``."""
+    node: Any = data
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return default
+        node = node[part]
+    return node
 
 
 def load_design(path: str | Path) -> HexapodDesign:
@@ -252,7 +261,8 @@ def design_to_toml(design: HexapodDesign) -> str:
 
 
 def _quote(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """A TOML basic string: JSON's escapes (``\\n``, ``\\"``, ``\\uXXXX``) are valid TOML escapes."""
+    return json.dumps(s, ensure_ascii=False).replace("\x7f", "\\u007f")  # TOML also forbids a raw DEL
 
 
 def save_design(design: HexapodDesign, path: str | Path) -> Path:
