@@ -63,3 +63,14 @@ def test_value_errors(name):
 def test_runtime_errors(name):
     cls = getattr(hexapod_pin, name)
     assert issubclass(cls, hexapod_pin.HexapodError) and issubclass(cls, RuntimeError)
+
+
+def test_readme_tour_runs():
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    tour = text.split("## A short tour", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.+?)\n```", tour, flags=re.S)
+    assert blocks
+    namespace: dict = {}
+    exec(compile("\n".join(blocks), "README.md", "exec"), namespace)
+    assert namespace["legs"].b.shape == (6,) and namespace["J_p"].shape == (6, 6)
+    assert abs(namespace["fk"].pose - namespace["pose"]).max() < 1e-10
