@@ -152,7 +152,8 @@ class HexapodDesign:
             of gravity must lie on the axis and its inertia be axisymmetric. ``C = spindle.inertia[2, 2]``.
         cylinder: cylinder with ball-screw nut, in {C_i} (origin at the upper joint centre).
         platform: the upper platform, in {M}.
-        payload: the payload fixed to the platform, in {M}; its ``com`` is the paper's offset ``s``.
+        payload: the payload fixed to the platform, in {M}; its ``com`` is the paper's offset ``s``; ``None`` for an
+            empty platform.
         motor_torque_continuous, motor_torque_peak: the servo motor's rated torques [N m] (direct drive).
         motor_speed_max: the motor's rated speed [rad/s]; the leg speed limit is ``P * motor_speed_max``.
         max_condition_number: largest allowed scaled condition number of ``J_p`` in the workspace.
@@ -171,7 +172,7 @@ class HexapodDesign:
     spindle: RigidBody
     cylinder: RigidBody
     platform: RigidBody
-    payload: RigidBody
+    payload: RigidBody | None
     motor_torque_continuous: float
     motor_torque_peak: float
     motor_speed_max: float
@@ -197,6 +198,8 @@ class HexapodDesign:
             set_(k, _positive(k, getattr(self, k)))
         for k in ("support", "spindle", "cylinder", "platform", "payload"):
             body = getattr(self, k)
+            if k == "payload" and body is None:
+                continue
             if not isinstance(body, RigidBody):
                 raise DesignError(k, body, "expected a RigidBody")
             set_(k, body.with_name(k))
@@ -342,6 +345,20 @@ class HexapodDesign:
         return np.hstack([e, np.cross(r, e) / self.characteristic_length])
 
     @property
+    def platform_with_payload(self) -> RigidBody:
+        """The platform and the payload as one rigid body in {M} (the paper's platform with its offset ``s``)."""
+        if self.payload is None:
+            return self.platform
+        p, q = self.platform, self.payload
+        m = p.mass + q.mass
+        c = (p.mass * p.com + q.mass * q.com) / m
+        inertia = np.zeros((3, 3))
+        for body in (p, q):
+            d = body.com - c
+            inertia += body.inertia + body.mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+        return RigidBody(m, c, inertia, name="platform+payload")
+
+    @property
     def body_count(self) -> int:
         """The paper's 19 bodies: 6 supports, 6 spindles, 6 cylinders and the platform (payload fixed to it)."""
         return 19
@@ -350,7 +367,7 @@ class HexapodDesign:
     def moving_mass(self) -> float:
         """Mass of all 19 bodies plus the payload [kg]."""
         legs = 6 * (self.support.mass + self.spindle.mass + self.cylinder.mass)
-        return legs + self.platform.mass + self.payload.mass
+        return legs + self.platform.mass + (self.payload.mass if self.payload is not None else 0.0)
 
     # ------------------------------------------------------------------ comparison and editing
     def replace(self, **changes: Any) -> HexapodDesign:

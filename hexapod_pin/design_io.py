@@ -20,7 +20,7 @@ The format (``urdf/reference_design.toml`` is an example)::
     [limits]
     max_condition_number
 
-    [bodies.support]   # also spindle, cylinder, platform, payload
+    [bodies.support]   # also spindle, cylinder, platform, payload (the payload table is optional)
     mass_kg, com_m = [x, y, z], inertia_kg_m2 = [[...], [...], [...]]   # about the centre of gravity
 
 Angles may also be given in degrees (``*_deg`` instead of ``*_rad``, ``home_pose_deg`` with angles in
@@ -134,6 +134,9 @@ def design_from_dict(data: dict[str, Any], source: Path | str = "<design>") -> H
     bodies = data["bodies"]
     for name in BODIES:
         t = bodies.get(name)
+        if name == "payload" and t is None:
+            fields[name] = None  # an empty platform: the table is optional
+            continue
         if not isinstance(t, dict):
             raise _err(source, f"bodies.{name}", t, "missing table")
         extra = set(t) - {"mass_kg", "com_m", "inertia_kg_m2"}
@@ -248,7 +251,10 @@ def design_to_toml(design: HexapodDesign) -> str:
         "payload": "payload, in {M}; com_m is the offset s",
     }
     for name in BODIES:
-        b: RigidBody = getattr(d, name)
+        b: RigidBody | None = getattr(d, name)
+        if b is None:
+            out += ["", f"# no [bodies.{name}]: {notes[name].split(',')[0]} absent"]
+            continue
         out += [
             "",
             f"[bodies.{name}]",

@@ -56,6 +56,16 @@ class LegKinematics:
     R_IM: np.ndarray
     R_IB: np.ndarray
 
+    @property
+    def J_p(self) -> np.ndarray:
+        """The platform Jacobian of these samples, ``(..., 6, 6)`` (see :func:`platform_jacobian`)."""
+        return _jacobian_rows(self.unit_vectors, self.platform_arms)
+
+    @property
+    def J_B(self) -> np.ndarray:
+        """The base Jacobian of these samples, ``(..., 6, 6)`` (see :func:`base_jacobian`)."""
+        return _jacobian_rows(self.unit_vectors, self.base_arms)
+
 
 def check_pose_array(pose: object, name: str = "pose") -> np.ndarray:
     """Validate a pose array ``(..., 6)`` [m, rad]; raise :class:`~hexapod_pin.errors.InputError` if bad."""
@@ -147,8 +157,7 @@ def platform_jacobian(
     Returns:
         ``J_p``, ``(..., 6, 6)``; columns 0-2 [m/m], columns 3-5 [m/rad]; twist in {I}.
     """
-    k = legs if legs is not None else inverse_kinematics(design, pose, base_pose)
-    return _jacobian_rows(k.unit_vectors, k.platform_arms)
+    return (legs if legs is not None else inverse_kinematics(design, pose, base_pose)).J_p
 
 
 def base_jacobian(
@@ -159,8 +168,7 @@ def base_jacobian(
     ``V_B = [velocity of the base origin; omega_B]`` in {I}. Row i is ``[e_i^T, ((T_IB u_i) x e_i)^T]``.
     Returns ``(..., 6, 6)``.
     """
-    k = legs if legs is not None else inverse_kinematics(design, pose, base_pose)
-    return _jacobian_rows(k.unit_vectors, k.base_arms)
+    return (legs if legs is not None else inverse_kinematics(design, pose, base_pose)).J_B
 
 
 def scaled_jacobian(design: HexapodDesign, J_p: np.ndarray) -> np.ndarray:
@@ -184,10 +192,10 @@ def leg_velocities(
     """
     k = inverse_kinematics(design, pose, base_pose)
     V = as_array(twist, "twist", (6,))
-    bd = np.einsum("...ij,...j->...i", platform_jacobian(design, pose, legs=k), V)
+    bd = np.einsum("...ij,...j->...i", k.J_p, V)
     if base_twist is not None:
         Vb = as_array(base_twist, "base_twist", (6,))
-        bd = bd - np.einsum("...ij,...j->...i", base_jacobian(design, pose, legs=k), Vb)
+        bd = bd - np.einsum("...ij,...j->...i", k.J_B, Vb)
     return bd
 
 

@@ -250,12 +250,15 @@ def urdf_string(design: HexapodDesign, *, moving_base: bool = False, robot_name:
         [_visual(_cylinder(plat_r, V["platform_thickness"]), "platform_blue", (0, 0, -V["platform_thickness"] / 2))],
     )
     lines += _joint("payload_joint", "fixed", "platform", "payload")
-    box = np.cbrt(design.payload.mass / 500.0)  # a box of 500 kg/m^3 (an instrument housing), visual only
-    lines += _link(
-        "payload",
-        design.payload,
-        [_visual(f'<box size="{_v((box, box, box))}"/>', "payload_orange", design.payload.com)],
-    )
+    if design.payload is None:
+        lines += _link("payload")
+    else:
+        box = np.cbrt(design.payload.mass / 500.0)  # a box of 500 kg/m^3 (an instrument housing), visual only
+        lines += _link(
+            "payload",
+            design.payload,
+            [_visual(f'<box size="{_v((box, box, box))}"/>', "payload_orange", design.payload.com)],
+        )
     for i in range(6):
         lines += _joint(f"leg{i}_anchor_joint", "fixed", "platform", f"leg{i}_anchor", design.platform_anchors[i])
         lines += _link(f"leg{i}_anchor")

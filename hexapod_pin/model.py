@@ -1,0 +1,396 @@
+"""The Pinocchio model of a hexapod: the open tree, its six loop closures, and the tree state.
+
+Three spindle variants are built from the same design (``spindle=``):
+
+``"mimic"`` (exact, the reference)
+    Pinocchio's parse of the generated URDF (``hexapod_pin.urdf``): the spindle is a revolute joint tied to
+    the stroke by ``<mimic>``. ``crba`` and ``rnea`` honour it; ``aba`` and ``constraintDynamics`` reject it.
+``"helical"`` (exact)
+    Built programmatically: the cylinder sits on a helical joint ``JointModelHZ(P)`` whose coordinate is the
+    spindle angle ``phi`` (stroke ``b = b_min + P phi``). The helical body carries the cylinder's mass (centre of
+    gravity on the leg axis) and the spindle's axial inertia ``C``; the cylinder's rotational inertia and the
+    spindle's mass and transverse inertia ride on the support, which turns with the same angular velocity. The
+    kinetic and potential energies equal the mimic model's exactly, and every Pinocchio algorithm accepts it.
+``"armature"`` (approximate)
+    The spindle is removed: its mass, transverse and axial inertia ride on the support and ``C / P^2`` is added
+    as armature of the prismatic joint. This drops only the gyroscopic cross term ``C (omega_L . e) phi_dot``
+    between the leg's spin and the spindle's spin: a candidate for a reduced real-time model.
+
+The base is fixed (``moving_base=False``) or under a free-flyer whose motion is prescribed (the paper's ground
+vibration ``z``). The platform is a free-flyer; the six loop closures at the spherical joints are 3-D point
+constraints (``RigidConstraintModel``, ``CONTACT_3D``) between ``leg{i}_tip`` and ``leg{i}_anchor``.
+
+Tree velocities ``v`` follow Pinocchio: a free-flyer's ``v`` is its twist in its own (local) frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ._checks import as_array
+from .design import HexapodDesign
+from .errors import DesignError, InputError
+from .kinematics import LegKinematics, inverse_kinematics
+from .urdf import urdf_string
+
+SPINDLE_VARIANTS = ("mimic", "helical", "armature")
+#: Standard gravity [m/s^2], along -z of {I}.
+STANDARD_GRAVITY = 9.80665
+
+
+def _se3(R: np.ndarray, p: np.ndarray) -> pin.SE3:
+    return pin.SE3(np.asarray(R, dtype=float).copy(), np.asarray(p, dtype=float).copy())
+
+
+def _inertia(mass: float, com: np.ndarray, inertia: np.ndarray) -> pin.Inertia:
+    return pin.Inertia(float(mass), np.asarray(com, dtype=float).copy(), np.asarray(inertia, dtype=float).copy())
+
+
+def _build_programmatic(design: HexapodDesign, spindle: str, moving_base: bool) -> pin.Model:
+    """The helical or armature variant, joint for joint like the URDF tree, without the spindle joint."""
+    P = design.pitch
+    cyl = design.cylinder
+    if spindle == "helical" and np.max(np.abs(cyl.com[:2])) > 1e-12:
+        raise DesignError(
+            "cylinder.com", cyl.com.tolist(), "the helical spindle model needs the cylinder's centre of gravity on z"
+        )
+    model = pin.Model()
+    model.name = f"hexapod_{spindle}"
+    root = 0
+    if moving_base:
+        root = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base_joint")
+    sp = design.spindle
+    It = float(sp.inertia[0, 0])
+    C = design.spindle_inertia
+    for i in range(6):
+        leg = f"leg{i}"
+        ul = design.u_joint_limit
+        j1 = model.addJoint(
+            root,
+            pin.JointModelRX(),
+            _se3(design.u_joint_rotations[i], design.base_anchors[i]),
+            f"{leg}_u1",
+            np.zeros(1),
+            np.zeros(1),
+            np.array([-ul]),
+            np.array([ul]),
+        )
+        j2 = model.addJoint(
+            j1,
+            pin.JointModelRY(),
+            pin.SE3.Identity(),
+            f"{leg}_u2",
+            np.zeros(1),
+            np.zeros(1),
+            np.array([-ul]),
+            np.array([ul]),
+        )
+        support = _inertia(design.support.mass, design.support.com, design.support.inertia)
+        support += _inertia(sp.mass, sp.com, np.diag([It, It, 0.0]))
+        if spindle == "helical":
+            support += _inertia(0.0, np.zeros(3), cyl.inertia)
+            phi_max = (design.leg_length_max - design.leg_length_min) / P
+            j3 = model.addJoint(
+                j2,
+                pin.JointModelHZ(P),
+                _se3(np.eye(3), [0.0, 0.0, design.leg_length_min]),
+                f"{leg}_helical",
+                np.array([design.motor_torque_peak]),
+                np.array([design.motor_speed_max]),
+                np.array([0.0]),
+                np.array([phi_max]),
+            )
+            body = _inertia(cyl.mass, cyl.com, np.diag([0.0, 0.0, C]))
+        else:
+            support += _inertia(0.0, np.zeros(3), np.diag([0.0, 0.0, C]))
+            j3 = model.addJoint(
+                j2,
+                pin.JointModelPZ(),
+                pin.SE3.Identity(),
+                f"{leg}_prismatic",
+                np.array([design.motor_torque_peak / P]),
+                np.array([design.motor_speed_max * P]),
+                np.array([design.leg_length_min]),
+                np.array([design.leg_length_max]),
+            )
+            body = _inertia(cyl.mass, cyl.com, cyl.inertia)
+            model.armature[model.joints[j3].idx_v] = C / P**2
+        model.appendBodyToJoint(j2, support, pin.SE3.Identity())
+        model.appendBodyToJoint(j3, body, pin.SE3.Identity())
+        model.addFrame(pin.Frame(f"{leg}_support", j2, pin.SE3.Identity(), pin.FrameType.BODY))
+        # The stroke joint's frame is at b along the leg: the upper joint centre (the helical body also turns).
+        model.addFrame(pin.Frame(f"{leg}_cylinder", j3, pin.SE3.Identity(), pin.FrameType.BODY))
+        model.addFrame(pin.Frame(f"{leg}_tip", j3, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    jp = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "platform_joint")
+    model.appendBodyToJoint(
+        jp, _inertia(design.platform.mass, design.platform.com, design.platform.inertia), pin.SE3.Identity()
+    )
+    if design.payload is not None:
+        pl = design.payload
+        model.appendBodyToJoint(jp, _inertia(pl.mass, pl.com, pl.inertia), pin.SE3.Identity())
+    model.addFrame(pin.Frame("platform", jp, pin.SE3.Identity(), pin.FrameType.BODY))
+    for i in range(6):
+        model.addFrame(
+            pin.Frame(f"leg{i}_anchor", jp, _se3(np.eye(3), design.platform_anchors[i]), pin.FrameType.OP_FRAME)
+        )
+    return model
+
+
+@dataclass(frozen=True)
+class TreeState:
+    """Tree configuration, velocity and acceleration consistent with the loop closures; batch ``(N,)``.
+
+    Attributes:
+        q: ``(N, nq)``; v: ``(N, nv)``; a: ``(N, nv)`` (Pinocchio conventions).
+        S_P: ``(N, nv, 6)``, ``v = S_P V_P + S_B V_B``: the map from the platform twist ``[t_dot; omega]`` in {I}.
+        S_B: ``(N, nv, 6)``: the map from the base twist in {I} (zeros for a fixed base).
+        legs: the :class:`~hexapod_pin.kinematics.LegKinematics` of the samples.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    S_P: np.ndarray
+    S_B: np.ndarray
+    legs: LegKinematics
+
+
+class HexapodModel:
+    """The Pinocchio model of ``design`` with its loop closures.
+
+    Args:
+        design: the hexapod.
+        spindle: ``"mimic"`` (URDF, exact), ``"helical"`` (exact, all algorithms) or ``"armature"`` (approximate).
+        moving_base: put the base under a free-flyer (prescribed motion); otherwise it is fixed at {I}.
+        gravity: magnitude of gravity along -z of {I} [m/s^2]; 0 switches it off.
+    """
+
+    def __init__(
+        self,
+        design: HexapodDesign,
+        *,
+        spindle: str = "mimic",
+        moving_base: bool = True,
+        gravity: float = STANDARD_GRAVITY,
+    ) -> None:
+        if spindle not in SPINDLE_VARIANTS:
+            raise InputError(f"spindle: expected one of {SPINDLE_VARIANTS}, got {spindle!r}")
+        self.design = design
+        self.spindle = spindle
+        self.moving_base = moving_base
+        if spindle == "mimic":
+            self.model = pin.buildModelFromXML(urdf_string(design, moving_base=moving_base), mimic=True)
+        else:
+            self.model = _build_programmatic(design, spindle, moving_base)
+        self.model.gravity = pin.Motion(np.array([0.0, 0.0, -float(gravity), 0.0, 0.0, 0.0]))
+        self.data = self.model.createData()
+        m = self.model
+        stroke_name = "helical" if spindle == "helical" else "prismatic"
+        self.leg_joints = np.array(
+            [[m.getJointId(f"leg{i}_{s}") for s in ("u1", "u2", stroke_name)] for i in range(6)], dtype=int
+        )
+        self.leg_q = np.array([[m.joints[int(j)].idx_q for j in row] for row in self.leg_joints], dtype=int)
+        self.leg_v = np.array([[m.joints[int(j)].idx_v for j in row] for row in self.leg_joints], dtype=int)
+        jp = m.getJointId("platform_joint")
+        self.platform_q = m.joints[jp].idx_q
+        self.platform_v = m.joints[jp].idx_v
+        if moving_base:
+            jb = m.getJointId("base_joint")
+            self.base_q, self.base_v = m.joints[jb].idx_q, m.joints[jb].idx_v
+        else:
+            self.base_q = self.base_v = None
+        #: d(stroke coordinate)/d(b): 1 for prismatic variants, 1/P for the helical one.
+        self.stroke_scale = 1.0 / design.pitch if spindle == "helical" else 1.0
+        self.tip_frames = np.array([m.getFrameId(f"leg{i}_tip") for i in range(6)], dtype=int)
+        self.anchor_frames = np.array([m.getFrameId(f"leg{i}_anchor") for i in range(6)], dtype=int)
+        self.constraint_models = pin.StdVec_RigidConstraintModel()
+        for i in range(6):
+            tip = m.frames[int(self.tip_frames[i])]
+            anchor = m.frames[int(self.anchor_frames[i])]
+            cm = pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_3D,
+                m,
+                tip.parentJoint,
+                tip.placement,
+                anchor.parentJoint,
+                anchor.placement,
+                pin.ReferenceFrame.LOCAL,
+            )
+            cm.name = f"leg{i}_closure"
+            self.constraint_models.append(cm)
+        self.constraint_datas = pin.StdVec_RigidConstraintData()
+        for cm in self.constraint_models:
+            self.constraint_datas.append(cm.createData())
+        self._leg_v = self.leg_v.ravel()
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def nq(self) -> int:
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        return int(self.model.nv)
+
+    def __repr__(self) -> str:
+        base = "moving" if self.moving_base else "fixed"
+        return f"HexapodModel({self.design.name!r}, spindle={self.spindle!r}, {base} base, nq={self.nq}, nv={self.nv})"
+
+    # ------------------------------------------------------------------ configuration
+    def configuration(self, pose: object, base_pose: object | None = None) -> np.ndarray:
+        """Tree configurations ``(N, nq)`` for platform poses ``(N, 6)`` (and base poses) in {I}."""
+        p, z = _batch(pose, "pose"), None if base_pose is None else _batch(base_pose, "base_pose")
+        if z is not None and not self.moving_base:
+            raise InputError("base_pose given to a fixed-base model: build it with moving_base=True")
+        legs = inverse_kinematics(self.design, p, z)
+        return self._configuration(p, z, legs)
+
+    def _configuration(self, p: np.ndarray, z: np.ndarray | None, legs: LegKinematics) -> np.ndarray:
+        n = p.shape[0]
+        q = np.zeros((n, self.nq))
+        q[:, self.leg_q[:, 0]] = legs.u_joint_angles[..., 0]
+        q[:, self.leg_q[:, 1]] = legs.u_joint_angles[..., 1]
+        if self.spindle == "helical":
+            q[:, self.leg_q[:, 2]] = legs.spindle_angles
+        else:
+            q[:, self.leg_q[:, 2]] = legs.b
+        q[:, self.platform_q : self.platform_q + 7] = _free_flyer_q(p[:, :3], legs.R_IM)
+        if self.moving_base:
+            zz = np.zeros((n, 6)) if z is None else z
+            q[:, self.base_q : self.base_q + 7] = _free_flyer_q(zz[:, :3], legs.R_IB)
+        return q
+
+    def closure_error(self, q: np.ndarray) -> np.ndarray:
+        """Distance between each tip and its anchor, ``(N, 6)`` [m], for tree configurations ``(N, nq)``."""
+        q = np.atleast_2d(as_array(q, "q", (self.nq,)))
+        out = np.empty((q.shape[0], 6))
+        m, d = self.model, self.data
+        for k in range(q.shape[0]):
+            pin.framesForwardKinematics(m, d, q[k])
+            for i in range(6):
+                out[k, i] = np.linalg.norm(
+                    d.oMf[int(self.tip_frames[i])].translation - d.oMf[int(self.anchor_frames[i])].translation
+                )
+        return out
+
+    # ------------------------------------------------------------------ full state
+    def tree_state(
+        self,
+        pose: object,
+        twist: object,
+        acceleration: object,
+        base_pose: object | None = None,
+        base_twist: object | None = None,
+        base_acceleration: object | None = None,
+    ) -> TreeState:
+        """Tree state ``(q, v, a)`` and velocity maps from platform and base states; batch ``(N,)``.
+
+        Args:
+            pose: platform poses ``(N, 6)`` in {I} [m, rad]; twist: ``[t_dot; omega]`` in {I}, ``(N, 6)``;
+                acceleration: ``[t_ddot; omega_dot]`` in {I}, ``(N, 6)``.
+            base_pose, base_twist, base_acceleration: the same for the base {B} (origin and angular motion),
+                ``None`` for a base at rest.
+        """
+        p = _batch(pose, "pose")
+        n = p.shape[0]
+        V = _batch(twist, "twist", n)
+        A = _batch(acceleration, "acceleration", n)
+        moving = any(x is not None for x in (base_pose, base_twist, base_acceleration))
+        if moving and not self.moving_base:
+            raise InputError("base motion given to a fixed-base model: build it with moving_base=True")
+        z = _batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
+        Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
+        Ab = _batch(base_acceleration, "base_acceleration", n) if base_acceleration is not None else np.zeros((n, 6))
+        legs = inverse_kinematics(self.design, p, z if self.moving_base else None)
+        q = self._configuration(p, z if self.moving_base else None, legs)
+        nv = self.nv
+        m, d = self.model, self.data
+        # Free-flyer local velocities and accelerations: v = [R^T t_dot; R^T omega],
+        # a = [R^T t_ddot - (R^T omega) x (R^T t_dot); R^T omega_dot].
+        RtP = np.swapaxes(legs.R_IM, -1, -2)
+        RtB = np.swapaxes(legs.R_IB, -1, -2)
+        S_P = np.zeros((n, nv, 6))
+        S_B = np.zeros((n, nv, 6))
+        v = np.zeros((n, nv))
+        a = np.zeros((n, nv))
+        pv = slice(self.platform_v, self.platform_v + 6)
+        S_P[:, self.platform_v : self.platform_v + 3, :3] = RtP
+        S_P[:, self.platform_v + 3 : self.platform_v + 6, 3:] = RtP
+        v[:, pv] = _local(RtP, V)
+        a[:, pv] = _local(RtP, A)
+        a[:, self.platform_v : self.platform_v + 3] -= np.cross(
+            v[:, self.platform_v + 3 : pv.stop], v[:, self.platform_v : self.platform_v + 3]
+        )
+        if self.moving_base:
+            bv = slice(self.base_v, self.base_v + 6)
+            S_B[:, self.base_v : self.base_v + 3, :3] = RtB
+            S_B[:, self.base_v + 3 : self.base_v + 6, 3:] = RtB
+            v[:, bv] = _local(RtB, Vb)
+            a[:, bv] = _local(RtB, Ab)
+            a[:, self.base_v : self.base_v + 3] -= np.cross(
+                v[:, self.base_v + 3 : bv.stop], v[:, self.base_v : self.base_v + 3]
+            )
+        # Loop closures: K v = 0 and K a + gamma = 0, K = d(tip - anchor)/dq in {I} (18 x nv).
+        lv = self._leg_v
+        for k in range(n):
+            pin.computeJointJacobians(m, d, q[k])
+            K = self._closure_jacobian()
+            K_L = K[:, lv]
+            X = np.linalg.solve(K_L, K @ np.concatenate([S_P[k], S_B[k]], axis=1))  # leg rows of S are still 0
+            S_P[k, lv], S_B[k, lv] = -X[:, :6], -X[:, 6:]
+            v[k] = S_P[k] @ V[k] + S_B[k] @ Vb[k]
+            pin.forwardKinematics(m, d, q[k], v[k], a[k])  # leg accelerations still 0: gives K a + drift
+            a[k, lv] = -np.linalg.solve(K_L, self._closure_acceleration())
+        return TreeState(q=q, v=v, a=a, S_P=S_P, S_B=S_B, legs=legs)
+
+    def _closure_jacobian(self) -> np.ndarray:
+        m, d = self.model, self.data
+        K = np.empty((18, self.nv))
+        for i in range(6):
+            Jt = pin.getFrameJacobian(m, d, int(self.tip_frames[i]), pin.LOCAL_WORLD_ALIGNED)
+            Ja = pin.getFrameJacobian(m, d, int(self.anchor_frames[i]), pin.LOCAL_WORLD_ALIGNED)
+            K[3 * i : 3 * i + 3] = Jt[:3] - Ja[:3]
+        return K
+
+    def _closure_acceleration(self) -> np.ndarray:
+        m, d = self.model, self.data
+        out = np.empty(18)
+        for i in range(6):
+            at = pin.getFrameClassicalAcceleration(m, d, int(self.tip_frames[i]), pin.LOCAL_WORLD_ALIGNED).linear
+            aa = pin.getFrameClassicalAcceleration(m, d, int(self.anchor_frames[i]), pin.LOCAL_WORLD_ALIGNED).linear
+            out[3 * i : 3 * i + 3] = at - aa
+        return out
+
+
+def _local(Rt: np.ndarray, V: np.ndarray) -> np.ndarray:
+    return np.concatenate([np.einsum("nij,nj->ni", Rt, V[:, :3]), np.einsum("nij,nj->ni", Rt, V[:, 3:])], axis=-1)
+
+
+def _batch(x: object, name: str, n: int | None = None) -> np.ndarray:
+    a = as_array(x, name, (6,))
+    a = np.atleast_2d(a)
+    if a.ndim != 2:
+        raise InputError(f"{name}: expected shape (6,) or (N, 6), got {a.shape}")
+    if n is not None and a.shape[0] != n:
+        if a.shape[0] == 1:
+            return np.broadcast_to(a, (n, 6)).copy()
+        raise InputError(f"{name}: expected {n} samples, got {a.shape[0]}")
+    return a
+
+
+def _free_flyer_q(t: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Pinocchio free-flyer configurations ``[x y z qx qy qz qw]`` from positions and rotations."""
+    from scipy.spatial.transform import Rotation
+
+    return np.concatenate([t, Rotation.from_matrix(R).as_quat()], axis=-1)
+
+
+def build_model(design: HexapodDesign, **kwargs: object) -> HexapodModel:
+    """``HexapodModel(design, **kwargs)``."""
+    return HexapodModel(design, **kwargs)  # type: ignore[arg-type]
+
+
+__all__ = ["SPINDLE_VARIANTS", "HexapodModel", "TreeState", "build_model"]
