@@ -226,7 +226,7 @@ BAD_FILES = {
         "bodies.motor",
         "unknown key",
     ),
-    "missing-body": ("[bodies.payload]\n", "[bodies.payloads]\n", "bodies.payload", "missing table"),
+    "missing-body": ("[bodies.spindle]\n", "[bodies.spindles]\n", "bodies.spindle", "missing table"),
     "unknown-top-level-key": ('name = "reference"\n', 'name = "reference"\nauthor = "me"\n', "author", "unknown key"),
     "unknown-section": ("[legs]\n", "[extras]\nnote = 1\n\n[legs]\n", "extras", "unknown key"),
     "missing-section": ("[limits]\n", "", "limits", "missing table"),
@@ -340,3 +340,12 @@ def test_name_with_a_newline_round_trips(tmp_path):
 def test_boolean_version_is_rejected(tmp_path):
     path = _write(tmp_path, _edit("version = 1\n", "version = true\n"))
     assert _load_error(path).field == f"{path}: version"
+
+
+def test_a_design_without_payload_round_trips(tmp_path):
+    d = HexapodDesign.default().replace(payload=None)
+    text = design_to_toml(d)
+    assert "\n[bodies.payload]\n" not in text  # (a comment says it is absent)
+    loaded = load_design(save_design(d, tmp_path / "empty.toml"))
+    assert loaded == d and loaded.payload is None
+    assert loaded.moving_mass == HexapodDesign.default().moving_mass - HexapodDesign.default().payload.mass
