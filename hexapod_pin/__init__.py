@@ -2,6 +2,7 @@
 
 from .design import HexapodDesign, RigidBody
 from .design_io import load_design, save_design
+from .dynamics import DynamicsResult, forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics
 from .errors import (
     AssemblyModeError,
     ConvergenceError,
@@ -13,6 +14,7 @@ from .errors import (
 )
 from .forward_kinematics import ForwardKinematicsResult, forward_kinematics
 from .kinematics import base_jacobian, inverse_kinematics, leg_velocities, platform_jacobian
+from .model import HexapodModel, build_model
 from .rotations import cardan_angles, rotation_matrix
 from .singularity import singularity_measures
 from .workspace import check_pose, workspace_margins
@@ -21,20 +23,27 @@ __all__ = [
     "AssemblyModeError",
     "ConvergenceError",
     "DesignError",
+    "DynamicsResult",
     "ForwardKinematicsResult",
     "HexapodDesign",
     "HexapodError",
+    "HexapodModel",
     "InputError",
     "RigidBody",
     "SingularityError",
     "WorkspaceError",
     "base_jacobian",
+    "build_model",
     "cardan_angles",
     "check_pose",
+    "forward_dynamics",
     "forward_kinematics",
+    "inverse_dynamics",
     "inverse_kinematics",
     "leg_velocities",
     "load_design",
+    "mass_matrix",
+    "platform_dynamics",
     "platform_jacobian",
     "rotation_matrix",
     "save_design",

@@ -32,6 +32,7 @@ from .design import HexapodDesign
 from .errors import SingularityError
 from .model import HexapodModel, TreeState
 from .singularity import PARALLEL_SINGULAR_COND
+from .workspace import check_pose
 
 _MODELS: dict[int, HexapodModel] = {}
 
@@ -89,11 +90,27 @@ def platform_dynamics(
     twist: object,
     base_pose: object | None = None,
     base_twist: object | None = None,
+    *,
+    check_workspace: bool = True,
 ) -> DynamicsResult:
     """``M, M_B, G, g, J_p`` at platform (and base) states; ``F`` is the force for zero accelerations."""
     hm = _as_model(model)
-    st = hm.tree_state(pose, twist, np.zeros(6), base_pose, base_twist, None)
+    st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, None, None)
+
+
+def _state(
+    hm: HexapodModel,
+    pose: object,
+    twist: object,
+    base_pose: object | None,
+    base_twist: object | None,
+    check_workspace: bool,
+) -> TreeState:
+    """Validate the poses (workspace and singularity) and build the tree state with zero accelerations."""
+    if check_workspace:
+        check_pose(hm.design, pose, base_pose)
+    return hm.tree_state(pose, twist, np.zeros(6), base_pose, base_twist, None)
 
 
 def _result(hm: HexapodModel, st: TreeState, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
@@ -121,10 +138,12 @@ def _solve_transposed(design: HexapodDesign, J_p: np.ndarray, rhs: np.ndarray) -
     return np.linalg.solve(np.swapaxes(J_p, -1, -2), rhs[..., None])[..., 0]
 
 
-def mass_matrix(model: HexapodModel | HexapodDesign, pose: object, base_pose: object | None = None) -> np.ndarray:
+def mass_matrix(
+    model: HexapodModel | HexapodDesign, pose: object, base_pose: object | None = None, *, check_workspace: bool = True
+) -> np.ndarray:
     """The platform mass matrix ``M(q, z)``, ``(N, 6, 6)``."""
     hm = _as_model(model)
-    st = hm.tree_state(pose, np.zeros(6), np.zeros(6), base_pose, None, None)
+    st = _state(hm, pose, np.zeros(6), base_pose, None, check_workspace)
     m, d = hm.model, hm.data
     M_t = np.stack([pin.crba(m, d, q) for q in st.q])
     return np.swapaxes(st.S_P, -1, -2) @ M_t @ st.S_P
@@ -138,6 +157,8 @@ def inverse_dynamics(
     base_pose: object | None = None,
     base_twist: object | None = None,
     base_acceleration: object | None = None,
+    *,
+    check_workspace: bool = True,
 ) -> DynamicsResult:
     """Servo forces and moments for platform states ``(N, 6)`` and a prescribed base motion.
 
@@ -146,8 +167,11 @@ def inverse_dynamics(
         pose: platform poses in {I} ``(N, 6)`` [m, rad]; twist ``[t_dot; omega]`` and acceleration
             ``[t_ddot; omega_dot]`` in {I}, ``(N, 6)``.
         base_pose, base_twist, base_acceleration: the base's motion in {I}, or ``None`` for a base at rest.
+        check_workspace: raise :class:`~hexapod_pin.errors.WorkspaceError` for poses outside the workspace.
     Returns:
         :class:`DynamicsResult` with ``F``, ``servo_moments`` and the terms ``M, M_B, G, g, J_p``.
+    Raises:
+        InputError, WorkspaceError, SingularityError.
     """
     hm = _as_model(model)
     n = np.atleast_2d(as_array(pose, "pose", (6,))).shape[0]
@@ -157,7 +181,7 @@ def inverse_dynamics(
         if base_acceleration is None
         else np.broadcast_to(np.atleast_2d(as_array(base_acceleration, "base_acceleration", (6,))), (n, 6))
     )
-    st = hm.tree_state(pose, twist, np.zeros(6), base_pose, base_twist, None)
+    st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, A, Ab)
 
 
@@ -169,13 +193,15 @@ def forward_dynamics(
     base_pose: object | None = None,
     base_twist: object | None = None,
     base_acceleration: object | None = None,
+    *,
+    check_workspace: bool = True,
 ) -> np.ndarray:
     """Platform accelerations ``[t_ddot; omega_dot]`` in {I}, ``(N, 6)``, from servo moments ``(N, 6)`` [N m].
 
     ``A = M^-1 (J_p^T F - M_B A_B - G - g)`` with ``F = servo_moments / P``.
     """
     hm = _as_model(model)
-    res = platform_dynamics(hm, pose, twist, base_pose, base_twist)
+    res = platform_dynamics(hm, pose, twist, base_pose, base_twist, check_workspace=check_workspace)
     n = res.M.shape[0]
     tau = np.broadcast_to(np.atleast_2d(as_array(servo_moments, "servo_moments", (6,))), (n, 6))
     rhs = np.einsum("nji,nj->ni", res.J_p, tau / hm.design.pitch) - res.G - res.g

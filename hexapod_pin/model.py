@@ -346,6 +346,85 @@ class HexapodModel:
             a[k, lv] = -np.linalg.solve(K_L, self._closure_acceleration())
         return TreeState(q=q, v=v, a=a, S_P=S_P, S_B=S_B, legs=legs)
 
+    # ------------------------------------------------------------------ tree-level dynamics
+    def servo_torque(self, servo_moments: object) -> np.ndarray:
+        """Generalised tree forces ``(N, nv)`` of the six spindle moments ``(N, 6)`` [N m].
+
+        On the stroke coordinate: ``M / P`` for the prismatic variants (mimic, armature), ``M`` for the helical one.
+        """
+        m = np.atleast_2d(as_array(servo_moments, "servo_moments", (6,)))
+        tau = np.zeros((m.shape[0], self.nv))
+        tau[:, self.leg_v[:, 2]] = m / (self.design.pitch * self.stroke_scale)  # F = M / P, tau = F db/dcoord
+        return tau
+
+    def platform_acceleration(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """The platform's ``[t_ddot; omega_dot]`` in {I}, ``(N, 6)``, from tree states ``(N, nq/nv)``."""
+        q, v, a = np.atleast_2d(q), np.atleast_2d(v), np.atleast_2d(a)
+        from scipy.spatial.transform import Rotation
+
+        R = Rotation.from_quat(q[:, self.platform_q + 3 : self.platform_q + 7]).as_matrix()
+        pv = self.platform_v
+        lin = a[:, pv : pv + 3] + np.cross(v[:, pv + 3 : pv + 6], v[:, pv : pv + 3])
+        return np.concatenate(
+            [np.einsum("nij,nj->ni", R, lin), np.einsum("nij,nj->ni", R, a[:, pv + 3 : pv + 6])], axis=-1
+        )
+
+    def constrained_dynamics(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        tau: np.ndarray,
+        base_acceleration: np.ndarray | None = None,
+        baumgarte: tuple[float, float] = (0.0, 0.0),
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Tree accelerations ``a`` ``(nv,)`` and closure forces ``(18,)`` [N] for one state, exactly.
+
+        Solves ``M_t a + h = tau + K^T lambda``, ``K a = -gamma - Kd K v - Kp e`` (Baumgarte gains
+        ``(Kp, Kd)`` [1/s^2, 1/s] on the closure error ``e`` in {I}) by a dense KKT solve. With a moving base the
+        base acceleration is prescribed: the base rows are known, not solved for (the partitioned solve).
+        ``lambda`` is the force the cylinder tip receives from the platform, in {I}.
+
+        Args:
+            q, v, tau: tree configuration ``(nq,)``, velocity and generalised force ``(nv,)``.
+            base_acceleration: the base free-flyer's Pinocchio acceleration ``(6,)`` (local frame), moving base only.
+        """
+        m, d = self.model, self.data
+        nv = self.nv
+        M_t = pin.crba(m, d, q)
+        h = pin.rnea(m, d, q, v, np.zeros(nv))
+        pin.computeJointJacobians(m, d, q)
+        K = self._closure_jacobian()
+        pin.forwardKinematics(m, d, q, v, np.zeros(nv))
+        gamma = self._closure_acceleration()
+        kp, kd = baumgarte
+        if kp or kd:
+            pin.updateFramePlacements(m, d)
+            err = np.concatenate(
+                [
+                    d.oMf[int(t)].translation - d.oMf[int(a)].translation
+                    for t, a in zip(self.tip_frames, self.anchor_frames, strict=True)
+                ]
+            )
+            gamma = gamma + kd * (K @ v) + kp * err
+        if self.moving_base:
+            ab = np.zeros(6) if base_acceleration is None else np.asarray(base_acceleration, dtype=float)
+            known = np.arange(self.base_v, self.base_v + 6)
+        else:
+            ab, known = np.zeros(0), np.zeros(0, dtype=int)
+        free = np.setdiff1d(np.arange(nv), known)
+        rhs_dyn = tau[free] - h[free] - M_t[np.ix_(free, known)] @ ab
+        rhs_con = -gamma - K[:, known] @ ab
+        nf = free.size
+        kkt = np.zeros((nf + 18, nf + 18))
+        kkt[:nf, :nf] = M_t[np.ix_(free, free)]
+        kkt[:nf, nf:] = -K[:, free].T
+        kkt[nf:, :nf] = K[:, free]
+        sol = np.linalg.solve(kkt, np.concatenate([rhs_dyn, rhs_con]))
+        a = np.zeros(nv)
+        a[free] = sol[:nf]
+        a[known] = ab
+        return a, sol[nf:]
+
     def _closure_jacobian(self) -> np.ndarray:
         m, d = self.model, self.data
         K = np.empty((18, self.nv))

@@ -1,7 +1,7 @@
 r"""Hand-derived Newton-Euler model of the hexapod (paper, section 4): an independent oracle.
 
-This module imports only numpy and :mod:`hexapod_pin.design` (nothing from Pinocchio or the modules built on
-it), so that the Pinocchio-based dynamics can be checked against it.
+This module imports only numpy, :mod:`hexapod_pin.design` and the package's exceptions (nothing from Pinocchio
+or the modules built on it), so that the Pinocchio-based dynamics can be checked against it.
 
 Generalised coordinates and velocities
 --------------------------------------
@@ -81,6 +81,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import HexapodDesign, RigidBody
+from .errors import InputError, SingularityError
 
 #: Standard gravity [m/s^2] (the same value as :data:`hexapod_pin.model.STANDARD_GRAVITY`).
 STANDARD_GRAVITY = 9.80665
@@ -144,14 +145,17 @@ def _mv(A: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def _batch(x: object, n: int | None, name: str) -> np.ndarray:
-    a = np.atleast_2d(np.asarray(x, dtype=float))
+    try:
+        a = np.atleast_2d(np.asarray(x, dtype=float))
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name}: expected numbers of shape (6,) or (N, 6), got {x!r}") from err
     if a.ndim != 2 or a.shape[1] != 6:
-        raise ValueError(f"{name}: expected shape (6,) or (N, 6), got {a.shape}")
+        raise InputError(f"{name}: expected shape (6,) or (N, 6), got {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: non-finite values")
+        raise InputError(f"{name}: non-finite values")
     if n is not None and a.shape[0] != n:
         if a.shape[0] != 1:
-            raise ValueError(f"{name}: expected {n} samples, got {a.shape[0]}")
+            raise InputError(f"{name}: expected {n} samples, got {a.shape[0]}")
         a = np.repeat(a, n, axis=0)
     return a
 
@@ -319,6 +323,10 @@ def inverse_dynamics(
 
     J_p = J_b
     rhs = _mv(M, A) + _mv(M_B, Ab) + G + g
+    cond = np.linalg.cond(J_p)
+    if np.any(~(cond < 1e8)):  # the same threshold as hexapod_pin.singularity.PARALLEL_SINGULAR_COND
+        k = int(np.argmax(~(cond < 1e8)))
+        raise SingularityError("parallel", f"J_p is singular at sample {k} (cond = {cond[k]:.3g})", float(cond[k]))
     F = np.linalg.solve(np.swapaxes(J_p, -1, -2), rhs[..., None])[..., 0]
     return NewtonEulerResult(F=F, servo_moments=P * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
 
