@@ -27,10 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_array
 from .design import HexapodDesign
-from .errors import SingularityError
-from .model import HexapodModel, TreeState
+from .errors import InputError, SingularityError
+from .model import HexapodModel, TreeState, _batch
 from .singularity import PARALLEL_SINGULAR_COND
 from .workspace import check_pose
 
@@ -174,15 +173,19 @@ def inverse_dynamics(
         InputError, WorkspaceError, SingularityError.
     """
     hm = _as_model(model)
-    n = np.atleast_2d(as_array(pose, "pose", (6,))).shape[0]
-    A = np.broadcast_to(np.atleast_2d(as_array(acceleration, "acceleration", (6,))), (n, 6))
-    Ab = (
-        None
-        if base_acceleration is None
-        else np.broadcast_to(np.atleast_2d(as_array(base_acceleration, "base_acceleration", (6,))), (n, 6))
-    )
+    n = _batch(pose, "pose").shape[0]
+    A = _batch(acceleration, "acceleration", n)
+    Ab = _base_acceleration(hm, base_acceleration, n)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, A, Ab)
+
+
+def _base_acceleration(hm: HexapodModel, base_acceleration: object | None, n: int) -> np.ndarray | None:
+    if base_acceleration is None:
+        return None
+    if not hm.moving_base:
+        raise InputError("base_acceleration given to a fixed-base model: build it with moving_base=True")
+    return _batch(base_acceleration, "base_acceleration", n)
 
 
 def forward_dynamics(
@@ -203,9 +206,9 @@ def forward_dynamics(
     hm = _as_model(model)
     res = platform_dynamics(hm, pose, twist, base_pose, base_twist, check_workspace=check_workspace)
     n = res.M.shape[0]
-    tau = np.broadcast_to(np.atleast_2d(as_array(servo_moments, "servo_moments", (6,))), (n, 6))
+    tau = _batch(servo_moments, "servo_moments", n)
     rhs = np.einsum("nji,nj->ni", res.J_p, tau / hm.design.pitch) - res.G - res.g
-    if base_acceleration is not None:
-        Ab = np.broadcast_to(np.atleast_2d(as_array(base_acceleration, "base_acceleration", (6,))), (n, 6))
+    Ab = _base_acceleration(hm, base_acceleration, n)
+    if Ab is not None:
         rhs = rhs - np.einsum("nij,nj->ni", res.M_B, Ab)
     return np.linalg.solve(res.M, rhs[..., None])[..., 0]

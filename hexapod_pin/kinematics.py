@@ -20,7 +20,7 @@ import numpy as np
 
 from ._checks import as_array
 from .design import HexapodDesign
-from .rotations import angular_velocity_matrix, rotation_matrix
+from .rotations import angular_velocity_matrix, cross, rotation_matrix
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,7 @@ def inverse_kinematics(design: HexapodDesign, pose: object, base_pose: object | 
     # Spherical joints: angle between the leg direction in {M} and the mounting axis.
     e_M = np.einsum("...kj,...ik->...ij", R_IM, e)
     n = design.spherical_joint_axes
-    sph = np.arctan2(np.linalg.norm(np.cross(e_M, n), axis=-1), np.einsum("...ij,ij->...i", e_M, n))
+    sph = np.arctan2(np.linalg.norm(cross(e_M, n), axis=-1), np.einsum("...ij,ij->...i", e_M, n))
     return LegKinematics(
         b=b,
         leg_vectors=bvec,
@@ -140,7 +140,7 @@ def leg_lengths(design: HexapodDesign, pose: object, base_pose: object | None = 
 
 
 def _jacobian_rows(e: np.ndarray, arms: np.ndarray) -> np.ndarray:
-    return np.concatenate([e, np.cross(arms, e)], axis=-1)
+    return np.concatenate([e, cross(arms, e)], axis=-1)
 
 
 def platform_jacobian(

@@ -30,10 +30,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_array
+from ._checks import as_array, as_scalar
 from .design import HexapodDesign
 from .errors import DesignError, InputError
 from .kinematics import LegKinematics, inverse_kinematics
+from .rotations import cross, matrix_from_quaternion, quaternion_from_matrix
 from .urdf import urdf_string
 
 SPINDLE_VARIANTS = ("mimic", "helical", "armature")
@@ -185,7 +186,8 @@ class HexapodModel:
             self.model = pin.buildModelFromXML(urdf_string(design, moving_base=moving_base), mimic=True)
         else:
             self.model = _build_programmatic(design, spindle, moving_base)
-        self.model.gravity = pin.Motion(np.array([0.0, 0.0, -float(gravity), 0.0, 0.0, 0.0]))
+        self.gravity = as_scalar(gravity, "gravity")
+        self.model.gravity = pin.Motion(np.array([0.0, 0.0, -self.gravity, 0.0, 0.0, 0.0]))
         self.data = self.model.createData()
         m = self.model
         stroke_name = "helical" if spindle == "helical" else "prismatic"
@@ -321,7 +323,7 @@ class HexapodModel:
         S_P[:, self.platform_v + 3 : self.platform_v + 6, 3:] = RtP
         v[:, pv] = _local(RtP, V)
         a[:, pv] = _local(RtP, A)
-        a[:, self.platform_v : self.platform_v + 3] -= np.cross(
+        a[:, self.platform_v : self.platform_v + 3] -= cross(
             v[:, self.platform_v + 3 : pv.stop], v[:, self.platform_v : self.platform_v + 3]
         )
         if self.moving_base:
@@ -330,7 +332,7 @@ class HexapodModel:
             S_B[:, self.base_v + 3 : self.base_v + 6, 3:] = RtB
             v[:, bv] = _local(RtB, Vb)
             a[:, bv] = _local(RtB, Ab)
-            a[:, self.base_v : self.base_v + 3] -= np.cross(
+            a[:, self.base_v : self.base_v + 3] -= cross(
                 v[:, self.base_v + 3 : bv.stop], v[:, self.base_v : self.base_v + 3]
             )
         # Loop closures: K v = 0 and K a + gamma = 0, K = d(tip - anchor)/dq in {I} (18 x nv).
@@ -360,11 +362,9 @@ class HexapodModel:
     def platform_acceleration(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """The platform's ``[t_ddot; omega_dot]`` in {I}, ``(N, 6)``, from tree states ``(N, nq/nv)``."""
         q, v, a = np.atleast_2d(q), np.atleast_2d(v), np.atleast_2d(a)
-        from scipy.spatial.transform import Rotation
-
-        R = Rotation.from_quat(q[:, self.platform_q + 3 : self.platform_q + 7]).as_matrix()
+        R = matrix_from_quaternion(q[:, self.platform_q + 3 : self.platform_q + 7])
         pv = self.platform_v
-        lin = a[:, pv : pv + 3] + np.cross(v[:, pv + 3 : pv + 6], v[:, pv : pv + 3])
+        lin = a[:, pv : pv + 3] + cross(v[:, pv + 3 : pv + 6], v[:, pv : pv + 3])
         return np.concatenate(
             [np.einsum("nij,nj->ni", R, lin), np.einsum("nij,nj->ni", R, a[:, pv + 3 : pv + 6])], axis=-1
         )
@@ -462,9 +462,7 @@ def _batch(x: object, name: str, n: int | None = None) -> np.ndarray:
 
 def _free_flyer_q(t: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Pinocchio free-flyer configurations ``[x y z qx qy qz qw]`` from positions and rotations."""
-    from scipy.spatial.transform import Rotation
-
-    return np.concatenate([t, Rotation.from_matrix(R).as_quat()], axis=-1)
+    return np.concatenate([t, quaternion_from_matrix(R)], axis=-1)
 
 
 def build_model(design: HexapodDesign, **kwargs: object) -> HexapodModel:

@@ -94,6 +94,15 @@ class NewtonEulerModel:
     design: HexapodDesign
     gravity: float = STANDARD_GRAVITY
 
+    def __post_init__(self) -> None:
+        try:
+            g = float(self.gravity)
+        except (TypeError, ValueError) as err:
+            raise InputError(f"gravity: expected a number, got {self.gravity!r}") from err
+        if not np.isfinite(g):
+            raise InputError(f"gravity: non-finite value {g}")
+        object.__setattr__(self, "gravity", g)
+
 
 @dataclass(frozen=True)
 class NewtonEulerResult:

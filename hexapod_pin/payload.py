@@ -3,8 +3,8 @@
 A robot locked at ``q`` is one rigid body: its composite inertia (every link's inertia moved to a common
 frame by Pinocchio's SE(3) action and summed) is the payload. It includes the robot's base link, which
 Pinocchio stores on the universe joint and which ``pin.computeTotalMass`` leaves out: mounted on the platform,
-the base link moves with it (for the UR5: 20.99 kg in all, 4 kg of it the base link). ``mount`` is the placement of the robot's base
-frame in the platform frame {M}.
+the base link moves with it (for the UR5: 20.99 kg in all, 4 kg of it the base link). ``mount`` is the
+placement of the robot's base frame in the platform frame {M}.
 
 The robots come from the PyPI packages ``example-robot-data`` (the files) and ``example-robot-data-loaders``
 (the Python module ``example_robot_data``), both dependencies of hexapod_pin.

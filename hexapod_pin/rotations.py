@@ -134,3 +134,55 @@ def exp_so3(theta: np.ndarray) -> np.ndarray:
     c1 = np.where(small, 1.0 - angle**2 / 6.0, np.sin(safe) / safe)
     c2 = np.where(small, 0.5 - angle**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
     return np.eye(3) + c1 * K + c2 * (K @ K)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis (size 3) with broadcasting; faster than ``np.cross`` on small batches."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``(x, y, z, w)`` (Pinocchio's order) of rotations ``(..., 3, 3)``, with ``w >= 0``.
+
+    Shepperd's method: the largest of ``w, x, y, z`` is computed from the trace, the others from off-diagonal
+    sums, so no branch loses precision.
+    """
+    R = np.asarray(R, dtype=float)
+    tr = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
+    d = np.stack([tr, R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]], axis=-1)
+    k = np.argmax(d, axis=-1)
+    q = np.empty(R.shape[:-2] + (4,))  # (w, x, y, z) during the computation
+    s = np.sqrt(np.maximum(1.0 + 2.0 * np.take_along_axis(d, k[..., None], -1)[..., 0] - tr, 0.0)) * 2.0
+    r21, r12 = R[..., 2, 1], R[..., 1, 2]
+    r02, r20 = R[..., 0, 2], R[..., 2, 0]
+    r10, r01 = R[..., 1, 0], R[..., 0, 1]
+    cases = [
+        np.stack([0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s], -1),
+        np.stack([(r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s], -1),
+        np.stack([(r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s], -1),
+        np.stack([(r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s], -1),
+    ]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for j, c in enumerate(cases):
+            q = np.where((k == j)[..., None], c, q)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    q = np.where(q[..., :1] < 0.0, -q, q)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+def matrix_from_quaternion(quat: np.ndarray) -> np.ndarray:
+    """Rotations ``(..., 3, 3)`` of unit quaternions ``(..., 4)`` in Pinocchio's ``(x, y, z, w)`` order."""
+    x, y, z, w = (np.asarray(quat, dtype=float)[..., i] for i in range(4))
+    R = np.empty(np.shape(x) + (3, 3))
+    R[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    R[..., 0, 1] = 2 * (x * y - z * w)
+    R[..., 0, 2] = 2 * (x * z + y * w)
+    R[..., 1, 0] = 2 * (x * y + z * w)
+    R[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    R[..., 1, 2] = 2 * (y * z - x * w)
+    R[..., 2, 0] = 2 * (x * z - y * w)
+    R[..., 2, 1] = 2 * (y * z + x * w)
+    R[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return R
