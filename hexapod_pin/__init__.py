@@ -1,5 +1,7 @@
 """hexapod_pin: kinematics, dynamics and control of Gough-Stewart platforms, built on Pinocchio."""
 
+__version__ = "0.1.0"
+
 from .design import HexapodDesign, RigidBody
 from .design_io import load_design, save_design
 from .dynamics import DynamicsResult, forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics

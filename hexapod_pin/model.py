@@ -337,15 +337,21 @@ class HexapodModel:
             )
         # Loop closures: K v = 0 and K a + gamma = 0, K = d(tip - anchor)/dq in {I} (18 x nv).
         lv = self._leg_v
+        # Pass 1 (Pinocchio per sample): closure Jacobians. Then one batched solve for the leg rows of S.
+        K = np.empty((n, 18, nv))
         for k in range(n):
             pin.computeJointJacobians(m, d, q[k])
-            K = self._closure_jacobian()
-            K_L = K[:, lv]
-            X = np.linalg.solve(K_L, K @ np.concatenate([S_P[k], S_B[k]], axis=1))  # leg rows of S are still 0
-            S_P[k, lv], S_B[k, lv] = -X[:, :6], -X[:, 6:]
-            v[k] = S_P[k] @ V[k] + S_B[k] @ Vb[k]
-            pin.forwardKinematics(m, d, q[k], v[k], a[k])  # leg accelerations still 0: gives K a + drift
-            a[k, lv] = -np.linalg.solve(K_L, self._closure_acceleration())
+            K[k] = self._closure_jacobian()
+        K_L = K[:, :, lv]
+        X = np.linalg.solve(K_L, K @ np.concatenate([S_P, S_B], axis=2))  # the leg rows of S are still zero
+        S_P[:, lv], S_B[:, lv] = -X[..., :6], -X[..., 6:]
+        v = np.einsum("nij,nj->ni", S_P, V) + np.einsum("nij,nj->ni", S_B, Vb)
+        # Pass 2: the closure points' accelerations with the leg accelerations still zero (K a + drift).
+        gamma = np.empty((n, 18))
+        for k in range(n):
+            pin.forwardKinematics(m, d, q[k], v[k], a[k])
+            gamma[k] = self._closure_acceleration()
+        a[:, lv] = -np.linalg.solve(K_L, gamma[..., None])[..., 0]
         return TreeState(q=q, v=v, a=a, S_P=S_P, S_B=S_B, legs=legs)
 
     # ------------------------------------------------------------------ tree-level dynamics
