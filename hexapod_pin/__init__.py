@@ -2,6 +2,13 @@
 
 __version__ = "0.1.0"
 
+from .control import (
+    ComputedTorque,
+    IdealStabilization,
+    InternalModel,
+    StabilizationTracking,
+    pd_gains,
+)
 from .design import HexapodDesign, RigidBody
 from .design_io import load_design, save_design
 from .dynamics import DynamicsResult, forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics
@@ -18,21 +25,33 @@ from .forward_kinematics import ForwardKinematicsResult, forward_kinematics
 from .kinematics import base_jacobian, inverse_kinematics, leg_velocities, platform_jacobian
 from .model import HexapodModel, build_model
 from .rotations import cardan_angles, rotation_matrix
+from .simulation import Plant, SimulationResult, simulate
 from .singularity import singularity_measures
+from .trajectories import BandLimitedNoise, Circle, FixedPose, Sinusoid
 from .workspace import check_pose, workspace_margins
 
 __all__ = [
     "AssemblyModeError",
+    "BandLimitedNoise",
+    "Circle",
+    "ComputedTorque",
     "ConvergenceError",
     "DesignError",
     "DynamicsResult",
+    "FixedPose",
     "ForwardKinematicsResult",
     "HexapodDesign",
     "HexapodError",
     "HexapodModel",
+    "IdealStabilization",
     "InputError",
+    "InternalModel",
+    "Plant",
     "RigidBody",
+    "SimulationResult",
     "SingularityError",
+    "Sinusoid",
+    "StabilizationTracking",
     "WorkspaceError",
     "base_jacobian",
     "build_model",
@@ -45,10 +64,12 @@ __all__ = [
     "leg_velocities",
     "load_design",
     "mass_matrix",
+    "pd_gains",
     "platform_dynamics",
     "platform_jacobian",
     "rotation_matrix",
     "save_design",
+    "simulate",
     "singularity_measures",
     "workspace_margins",
 ]

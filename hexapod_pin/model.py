@@ -227,6 +227,19 @@ class HexapodModel:
         for cm in self.constraint_models:
             self.constraint_datas.append(cm.createData())
         self._leg_v = self.leg_v.ravel()
+        self._known_v = np.arange(self.base_v, self.base_v + 6) if moving_base else np.zeros(0, dtype=int)
+        self._free_v = np.setdiff1d(np.arange(self.nv), self._known_v)
+        self._stroke_v = self.leg_v[:, 2].copy()
+        self._servo_scale = 1.0 / (design.pitch * self.stroke_scale)
+        self._ix_free_free = np.ix_(self._free_v, self._free_v)
+        self._ix_free_known = np.ix_(self._free_v, self._known_v)
+        # The closure points sit at the stroke joints' origins (tips) and at o_i on the platform joint (anchors).
+        self._stroke_joints = [int(j) for j in self.leg_joints[:, 2]]
+        self._platform_joint = jp
+        for i in range(6):
+            tip, anchor = m.frames[int(self.tip_frames[i])], m.frames[int(self.anchor_frames[i])]
+            assert tip.parentJoint == self._stroke_joints[i] and tip.placement.isIdentity()
+            assert anchor.parentJoint == jp and np.allclose(anchor.placement.translation, design.platform_anchors[i])
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -365,6 +378,12 @@ class HexapodModel:
         tau[:, self.leg_v[:, 2]] = m / (self.design.pitch * self.stroke_scale)  # F = M / P, tau = F db/dcoord
         return tau
 
+    def _servo_torque_1(self, servo_moments: np.ndarray) -> np.ndarray:
+        """:meth:`servo_torque` for one validated sample ``(6,)`` (the integrators' inner loop)."""
+        tau = np.zeros(self.nv)
+        tau[self._stroke_v] = servo_moments * self._servo_scale
+        return tau
+
     def platform_acceleration(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """The platform's ``[t_ddot; omega_dot]`` in {I}, ``(N, 6)``, from tree states ``(N, nq/nv)``."""
         q, v, a = np.atleast_2d(q), np.atleast_2d(v), np.atleast_2d(a)
@@ -382,13 +401,15 @@ class HexapodModel:
         tau: np.ndarray,
         base_acceleration: np.ndarray | None = None,
         baumgarte: tuple[float, float] = (0.0, 0.0),
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Tree accelerations ``a`` ``(nv,)`` and closure forces ``(18,)`` [N] for one state, exactly.
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Tree accelerations ``a`` ``(nv,)``, closure forces ``(18,)`` [N] and base forces for one state, exactly.
 
         Solves ``M_t a + h = tau + K^T lambda``, ``K a = -gamma - Kd K v - Kp e`` (Baumgarte gains
         ``(Kp, Kd)`` [1/s^2, 1/s] on the closure error ``e`` in {I}) by a dense KKT solve. With a moving base the
         base acceleration is prescribed: the base rows are known, not solved for (the partitioned solve).
-        ``lambda`` is the force the cylinder tip receives from the platform, in {I}.
+        ``lambda`` is the force the cylinder tip receives from the platform, in {I}. The third output is the
+        generalised force ``(6,)`` that drives the prescribed base (empty for a fixed base): the base's power is
+        its dot product with the base velocity.
 
         Args:
             q, v, tau: tree configuration ``(nq,)``, velocity and generalised force ``(nv,)``.
@@ -404,32 +425,46 @@ class HexapodModel:
         gamma = self._closure_acceleration()
         kp, kd = baumgarte
         if kp or kd:
-            pin.updateFramePlacements(m, d)
-            err = np.concatenate(
-                [
-                    d.oMf[int(t)].translation - d.oMf[int(a)].translation
-                    for t, a in zip(self.tip_frames, self.anchor_frames, strict=True)
-                ]
-            )
-            gamma = gamma + kd * (K @ v) + kp * err
+            gamma = gamma + kd * (K @ v) + kp * self._closure_vector()
         if self.moving_base:
             ab = np.zeros(6) if base_acceleration is None else np.asarray(base_acceleration, dtype=float)
-            known = np.arange(self.base_v, self.base_v + 6)
         else:
-            ab, known = np.zeros(0), np.zeros(0, dtype=int)
-        free = np.setdiff1d(np.arange(nv), known)
-        rhs_dyn = tau[free] - h[free] - M_t[np.ix_(free, known)] @ ab
+            ab = np.zeros(0)
+        known, free = self._known_v, self._free_v
+        rhs_dyn = tau[free] - h[free] - M_t[self._ix_free_known] @ ab
         rhs_con = -gamma - K[:, known] @ ab
         nf = free.size
         kkt = np.zeros((nf + 18, nf + 18))
-        kkt[:nf, :nf] = M_t[np.ix_(free, free)]
+        kkt[:nf, :nf] = M_t[self._ix_free_free]
         kkt[:nf, nf:] = -K[:, free].T
         kkt[nf:, :nf] = K[:, free]
         sol = np.linalg.solve(kkt, np.concatenate([rhs_dyn, rhs_con]))
         a = np.zeros(nv)
         a[free] = sol[:nf]
         a[known] = ab
-        return a, sol[nf:]
+        lam = sol[nf:]
+        tau_base = M_t[known] @ a + h[known] - tau[known] - K[:, known].T @ lam
+        return a, lam, tau_base
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+        """Kinetic ``1/2 v^T M_t v`` and potential energy (gravity, zero at z = 0 of {I}) [J] of one state."""
+        m, d = self.model, self.data
+        M_t = pin.crba(m, d, q)
+        pin.forwardKinematics(m, d, q)
+        grav = -m.gravity.linear
+        U = 0.0
+        for j in range(1, m.njoints):
+            inertia = m.inertias[j]
+            if inertia.mass > 0.0:
+                U += inertia.mass * float(grav @ d.oMi[j].act(inertia.lever))
+        return 0.5 * float(v @ M_t @ v), U
+
+    def _closure_vector(self) -> np.ndarray:
+        """Tip minus anchor positions in {I}, ``(18,)`` [m], from the joint placements of the last kinematics."""
+        d = self.data
+        P = d.oMi[self._platform_joint]
+        tips = np.array([d.oMi[j].translation for j in self._stroke_joints])
+        return (tips - self.design.platform_anchors @ P.rotation.T - P.translation).ravel()
 
     def _closure_jacobian(self) -> np.ndarray:
         m, d = self.model, self.data

@@ -153,20 +153,23 @@ def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
     tr = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
     d = np.stack([tr, R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]], axis=-1)
     k = np.argmax(d, axis=-1)
-    q = np.empty(R.shape[:-2] + (4,))  # (w, x, y, z) during the computation
+    q = np.empty((*R.shape[:-2], 4))  # (w, x, y, z) during the computation
     s = np.sqrt(np.maximum(1.0 + 2.0 * np.take_along_axis(d, k[..., None], -1)[..., 0] - tr, 0.0)) * 2.0
     r21, r12 = R[..., 2, 1], R[..., 1, 2]
     r02, r20 = R[..., 0, 2], R[..., 2, 0]
     r10, r01 = R[..., 1, 0], R[..., 0, 1]
-    cases = [
-        np.stack([0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s], -1),
-        np.stack([(r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s], -1),
-        np.stack([(r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s], -1),
-        np.stack([(r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s], -1),
-    ]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        for j, c in enumerate(cases):
-            q = np.where((k == j)[..., None], c, q)
+    if np.all(k == 0):  # the usual case (rotations within 90 deg of identity): one branch, no masking
+        q = np.stack([0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s], -1)
+    else:
+        cases = [
+            np.stack([0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s], -1),
+            np.stack([(r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s], -1),
+            np.stack([(r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s], -1),
+            np.stack([(r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s], -1),
+        ]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            for j, c in enumerate(cases):
+                q = np.where((k == j)[..., None], c, q)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     q = np.where(q[..., :1] < 0.0, -q, q)
     return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)

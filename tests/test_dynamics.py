@@ -308,7 +308,7 @@ def test_constraint_dynamics_returns_the_commanded_acceleration_fixed_base(desig
         lam_c = d.lambda_c.copy()
         e_acc = max(e_acc, _rel(model.platform_acceleration(st.q[k], st.v[k], a)[0], A))
         # The package's dense KKT solve gives the same tree acceleration and the same closure forces.
-        a2, lam = model.constrained_dynamics(st.q[k], st.v[k], tau)
+        a2, lam, _ = model.constrained_dynamics(st.q[k], st.v[k], tau)
         e_kkt = max(e_kkt, _rel(a2, a))
         # lambda_c is LOCAL in the tip frame; lambda is in {I}; the same sign (force on the cylinder tip).
         pin.framesForwardKinematics(m, d, st.q[k])
@@ -333,7 +333,7 @@ def test_constrained_dynamics_with_a_prescribed_moving_base(design, spindle):
     bv = slice(model.base_v, model.base_v + 6)
     e_acc = e_tree = 0.0
     for k in range(len(s)):
-        a, lam = model.constrained_dynamics(st.q[k], st.v[k], tau[k], base_acceleration=st.a[k, bv])
+        a, lam, _ = model.constrained_dynamics(st.q[k], st.v[k], tau[k], base_acceleration=st.a[k, bv])
         assert lam.shape == (18,)
         e_acc = max(e_acc, _rel(model.platform_acceleration(st.q[k], st.v[k], a)[0], s.acceleration[k]))
         e_tree = max(e_tree, _rel(a, st.a[k]))

@@ -1,0 +1,260 @@
+"""Controllers (paper, sections 5-6): ideal stabilisation (eq. 2), computed torque (eq. 6), and both (eq. 7).
+
+Each controller runs at a fixed sample rate; the simulation holds its output between samples (zero-order
+hold). It maps a :class:`Measurement` and a reference sample to the six servo (spindle) moments [N m].
+
+Feedback linearisation: with the internal model's ``M, M_B, G, g, J_p`` the law
+
+    F = J_p^-T (M (A_ref + K_D e_dot + K_P e) + M_B A_B + G + g),     servo moments = P F          (eq. 7)
+
+turns the platform into six decoupled double integrators ``e_ddot + K_D e_dot + K_P e = 0`` when the model is
+exact. The error ``e = [t_ref - t; log(R_ref R^T)]`` is taken on SE(3) (the rotation error is a rotation vector in
+{I}, consistent with the twist ``[t_dot; omega]`` in {I}); ``e_dot = V_ref - V``. The gains come from pole
+placement with a double real pole at ``-2 pi f_bw`` (critically damped, no overshoot): ``K_P = w^2``,
+``K_D = 2 w``. Eq. (6) is the same law with the base terms dropped (the model assumes a base at rest at {I});
+eq. (2) is the pure feedforward ``F = J_p^-T (M_B A_B + G + g)`` at the desired, still pose.
+
+The internal model is set independently of the plant (:class:`InternalModel`): the full model, a reduced
+real-time model (armature spindles and the legs' velocity-product terms dropped, as in the paper's section 7),
+or a model with parameter errors (payload mass, centre of gravity, inertia).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import as_array, as_scalar
+from .design import HexapodDesign, RigidBody
+from .dynamics import DynamicsResult, platform_dynamics
+from .errors import InputError
+from .model import HexapodModel
+from .rotations import cross, rotation_matrix
+
+#: The default control rate [Hz], usual for such drives.
+DEFAULT_RATE = 1000.0
+#: The default PD bandwidth [Hz]: the double pole at -2 pi 20 rad/s.
+DEFAULT_BANDWIDTH = 20.0
+
+
+@dataclass(frozen=True)
+class PDGains:
+    """Diagonal PD gains ``K_P`` [1/s^2] and ``K_D`` [1/s], shape ``(6,)`` each."""
+
+    K_P: np.ndarray
+    K_D: np.ndarray
+
+    @property
+    def poles(self) -> np.ndarray:
+        """Closed-loop poles of ``s^2 + K_D s + K_P`` per DOF, ``(6, 2)`` complex [rad/s]."""
+        disc = np.sqrt((self.K_D**2 - 4.0 * self.K_P).astype(complex))
+        return np.stack([(-self.K_D + disc) / 2.0, (-self.K_D - disc) / 2.0], axis=-1)
+
+
+def pd_gains(bandwidth_hz: float | np.ndarray = DEFAULT_BANDWIDTH) -> PDGains:
+    """Gains with a double real pole at ``-2 pi bandwidth_hz`` per DOF (critically damped, no overshoot).
+
+    Args:
+        bandwidth_hz: scalar or ``(6,)`` [Hz], > 0.
+    """
+    f = np.broadcast_to(np.asarray(bandwidth_hz, dtype=float), (6,)).copy()
+    if not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise InputError(f"bandwidth_hz: expected positive finite values, got {bandwidth_hz!r}")
+    w = 2.0 * math.pi * f
+    return PDGains(K_P=w**2, K_D=2.0 * w)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the controller sees at a sample time; all in {I}.
+
+    Attributes:
+        t: time [s]; pose, twist: the platform's ``(6,)``; base_pose, base_twist, base_acceleration: the base's
+        ``(6,)`` (``[t_ddot; omega_dot]``).
+    """
+
+    t: float
+    pose: np.ndarray
+    twist: np.ndarray
+    base_pose: np.ndarray
+    base_twist: np.ndarray
+    base_acceleration: np.ndarray
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A reference sample: platform pose, twist and acceleration ``(6,)`` in {I}."""
+
+    pose: np.ndarray
+    twist: np.ndarray
+    acceleration: np.ndarray
+
+
+def perturbed_payload(
+    design: HexapodDesign,
+    mass_factor: float = 1.0,
+    com_offset: object = (0.0, 0.0, 0.0),
+    inertia_factor: float = 1.0,
+) -> HexapodDesign:
+    """The design with a mis-estimated payload: mass and inertia scaled, centre of gravity shifted [m] in {M}."""
+    p = design.payload
+    if p is None:
+        raise InputError("the design has no payload to perturb")
+    body = RigidBody(
+        p.mass * as_scalar(mass_factor, "mass_factor"),
+        p.com + as_array(com_offset, "com_offset", (3,)),
+        p.inertia * as_scalar(inertia_factor, "inertia_factor"),
+        name="payload",
+    )
+    return dataclasses.replace(design, payload=body, name=f"{design.name} (payload perturbed)")
+
+
+class InternalModel:
+    """The controller's model of the hexapod, independent of the plant.
+
+    Args:
+        design: the design the controller believes in (may differ from the plant's).
+        spindle: ``"mimic"`` (exact) or ``"armature"`` (reduced); see :mod:`hexapod_pin.model`.
+        leg_velocity_terms: keep the legs' centrifugal/Coriolis/gyroscopic terms in ``G``; ``False`` keeps only
+            the platform's own (eq. 28's ``m (w x w x s)`` and ``w x Theta w``), as the paper's reduced model.
+    """
+
+    def __init__(self, design: HexapodDesign, *, spindle: str = "mimic", leg_velocity_terms: bool = True) -> None:
+        self.design = design
+        self.model = HexapodModel(design, spindle=spindle, moving_base=True)
+        self.leg_velocity_terms = leg_velocity_terms
+        self._platform = design.platform_with_payload
+
+    @classmethod
+    def full(cls, design: HexapodDesign) -> InternalModel:
+        """The exact model (mimic spindles, every velocity term)."""
+        return cls(design)
+
+    @classmethod
+    def reduced(cls, design: HexapodDesign) -> InternalModel:
+        """The paper's reduced real-time model: armature spindles, the legs' velocity-product terms dropped."""
+        return cls(design, spindle="armature", leg_velocity_terms=False)
+
+    @property
+    def name(self) -> str:
+        kind = "full" if self.model.spindle == "mimic" and self.leg_velocity_terms else "reduced"
+        return f"{kind} ({self.design.name})"
+
+    def terms(
+        self, pose: np.ndarray, twist: np.ndarray, base_pose: np.ndarray | None, base_twist: np.ndarray | None
+    ) -> DynamicsResult:
+        """``M, M_B, G, g, J_p`` at one state (batch of 1)."""
+        res = platform_dynamics(self.model, pose, twist, base_pose, base_twist, check_workspace=False)
+        if self.leg_velocity_terms:
+            return res
+        G = self._platform_velocity_terms(np.atleast_2d(pose), np.atleast_2d(twist))
+        return dataclasses.replace(res, G=G)
+
+    def _platform_velocity_terms(self, pose: np.ndarray, twist: np.ndarray) -> np.ndarray:
+        """Eq. (28)'s velocity terms of the platform alone: ``[m w x (w x s); w x (Theta_O w)]`` in {I}."""
+        body = self._platform
+        R = rotation_matrix(pose[:, 3:])
+        w = twist[:, 3:]
+        s = np.einsum("nij,j->ni", R, body.com)
+        theta_O = R @ body.inertia_about_origin() @ np.swapaxes(R, -1, -2)
+        lin = body.mass * cross(w, cross(w, s))
+        ang = cross(w, np.einsum("nij,nj->ni", theta_O, w))
+        return np.concatenate([lin, ang], axis=-1)
+
+
+def pose_error(reference_pose: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """``[t_ref - t; log(R_ref R^T)]`` ``(6,)``: position error and rotation vector in {I} [m, rad]."""
+    R_ref = rotation_matrix(reference_pose[3:])
+    R = rotation_matrix(pose[3:])
+    E = R_ref @ R.T
+    cos = np.clip((np.trace(E) - 1.0) / 2.0, -1.0, 1.0)
+    angle = math.acos(cos)
+    vee = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+    k = 0.5 if angle < 1e-8 else angle / (2.0 * math.sin(angle))
+    return np.concatenate([reference_pose[:3] - pose[:3], k * vee])
+
+
+class Controller:
+    """Base class: a fixed sample rate and :meth:`update` returning servo moments ``(6,)`` [N m]."""
+
+    name = "controller"
+
+    def __init__(self, model: InternalModel, rate: float = DEFAULT_RATE) -> None:
+        self.internal = model
+        self.rate = as_scalar(rate, "rate")
+        if self.rate <= 0:
+            raise InputError(f"rate: must be > 0, got {rate}")
+
+    @property
+    def period(self) -> float:
+        """Sample period [s]."""
+        return 1.0 / self.rate
+
+    def update(self, m: Measurement, ref: Reference) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _servo(self, res: DynamicsResult, rhs: np.ndarray) -> np.ndarray:
+        F = np.linalg.solve(res.J_p[0].T, rhs)
+        return self.internal.design.pitch * F
+
+
+class IdealStabilization(Controller):
+    """Eq. (2): feedforward only, ``F = J_p^-T (M_B A_B + G + g)`` at the desired pose, platform still."""
+
+    name = "ideal stabilisation (eq. 2)"
+
+    def update(self, m: Measurement, ref: Reference) -> np.ndarray:
+        res = self.internal.terms(ref.pose, np.zeros(6), m.base_pose, m.base_twist)
+        rhs = res.M_B[0] @ m.base_acceleration + res.G[0] + res.g[0]
+        return self._servo(res, rhs)
+
+
+class ComputedTorque(Controller):
+    """Eq. (6): ``F = J_p^-T (M (A_ref + K_D e_dot + K_P e) + G + g)``, the base assumed at rest."""
+
+    name = "computed torque (eq. 6)"
+
+    def __init__(self, model: InternalModel, gains: PDGains | None = None, rate: float = DEFAULT_RATE) -> None:
+        super().__init__(model, rate)
+        self.gains = gains if gains is not None else pd_gains()
+
+    def command(self, m: Measurement, ref: Reference) -> np.ndarray:
+        """The new control variable ``v = A_ref + K_D e_dot + K_P e`` (eq. 5), ``(6,)``."""
+        e = pose_error(ref.pose, m.pose)
+        return ref.acceleration + self.gains.K_D * (ref.twist - m.twist) + self.gains.K_P * e
+
+    def update(self, m: Measurement, ref: Reference) -> np.ndarray:
+        res = self.internal.terms(m.pose, m.twist, None, None)
+        rhs = res.M[0] @ self.command(m, ref) + res.G[0] + res.g[0]
+        return self._servo(res, rhs)
+
+
+class StabilizationTracking(ComputedTorque):
+    """Eq. (7): computed torque with the base feedforward, ``+ M_B A_B`` and ``G, g`` at the moving base."""
+
+    name = "stabilisation and tracking (eq. 7)"
+
+    def update(self, m: Measurement, ref: Reference) -> np.ndarray:
+        res = self.internal.terms(m.pose, m.twist, m.base_pose, m.base_twist)
+        rhs = res.M[0] @ self.command(m, ref) + res.M_B[0] @ m.base_acceleration + res.G[0] + res.g[0]
+        return self._servo(res, rhs)
+
+
+__all__ = [
+    "DEFAULT_BANDWIDTH",
+    "DEFAULT_RATE",
+    "ComputedTorque",
+    "Controller",
+    "IdealStabilization",
+    "InternalModel",
+    "Measurement",
+    "PDGains",
+    "Reference",
+    "StabilizationTracking",
+    "pd_gains",
+    "perturbed_payload",
+    "pose_error",
+]

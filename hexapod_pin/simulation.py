@@ -1,0 +1,529 @@
+"""The plant: constrained forward dynamics of the full open tree with its six loop closures, driven by a controller.
+
+- Dynamics: :meth:`hexapod_pin.model.HexapodModel.constrained_dynamics` on the exact (helical) spindle model:
+  the tree's KKT system with the closure constraints, Baumgarte-stabilised, and the base accelerations
+  prescribed exactly (a partitioned solve: with a fixed base this is what ``pin.constraintDynamics`` computes).
+- Integrators at a fixed step: ``"rk4"`` on the embedded coordinates (positions, joint angles and the platform's
+  quaternion, renormalised after each step) and ``"euler"``, semi-implicit Euler (``v`` first, then
+  ``pin.integrate``). Baumgarte gains are checked against the step: ``sqrt(Kp) dt > 0.5`` is refused.
+- Servo moments act as ideal torque generators (the paper's assumption), optionally saturated.
+- Each step checks for non-finite values (raises), and each control sample checks the loop-closure error,
+  the stroke, U-joint and spherical-joint limits (an event naming the leg and the limit; by default it raises
+  :class:`~hexapod_pin.errors.WorkspaceError` with the partial result attached) and keeps an energy account:
+  kinetic + potential energy against the work of the servos and of the base.
+- The controller runs at its own rate; its output is held between samples (zero-order hold), optionally one
+  sample late (a computation or measurement delay).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ._checks import as_scalar
+from .control import Controller, Measurement, Reference
+from .design import HexapodDesign
+from .errors import HexapodError, InputError, WorkspaceError
+from .kinematics import inverse_kinematics
+from .model import HexapodModel
+from .rotations import cardan_angles, cross, matrix_from_quaternion, quaternion_from_matrix, rotation_matrix
+from .trajectories import FixedPose, Motion
+
+#: Largest allowed ``sqrt(Kp) dt`` of the Baumgarte stabilisation (a run diverged at 1 with dt = 1e-3).
+MAX_BAUMGARTE_STEP = 0.5
+#: Default Baumgarte natural frequency as a fraction of the step rate: ``sqrt(Kp) dt = 0.05``.
+BAUMGARTE_STEP_FRACTION = 0.05
+
+
+class SimulationError(HexapodError, RuntimeError):
+    """The simulation produced non-finite values or could not continue; ``.result`` holds what was recorded."""
+
+    def __init__(self, message: str, result: SimulationResult | None = None) -> None:
+        self.result = result
+        super().__init__(message)
+
+
+@dataclass
+class SimulationResult:
+    """A recorded run, sampled at the controller's rate; all vectors in {I}.
+
+    Attributes:
+        t: ``(K,)`` [s]; pose, twist: the platform's ``(K, 6)``; reference: the reference pose ``(K, 6)``;
+        base_pose, base_twist, base_acceleration: ``(K, 6)``; leg_lengths: ``(K, 6)`` [m];
+        servo_moments: the applied (held, saturated) moments ``(K, 6)`` [N m]; closure_error: the largest
+        tip-anchor distance ``(K,)`` [m]; energy: kinetic + potential ``(K,)`` [J]; work: servo plus base work
+        since the start ``(K,)`` [J]; controlled: ``(K,)`` bool (False while the legs are clamped);
+        events: what stopped or marked the run; info: settings.
+    """
+
+    t: np.ndarray
+    pose: np.ndarray
+    twist: np.ndarray
+    reference: np.ndarray
+    base_pose: np.ndarray
+    base_twist: np.ndarray
+    base_acceleration: np.ndarray
+    leg_lengths: np.ndarray
+    servo_moments: np.ndarray
+    closure_error: np.ndarray
+    energy: np.ndarray
+    work: np.ndarray
+    controlled: np.ndarray
+    events: list[str] = field(default_factory=list)
+    info: dict = field(default_factory=dict)
+
+    _ARRAYS = (
+        "t",
+        "pose",
+        "twist",
+        "reference",
+        "base_pose",
+        "base_twist",
+        "base_acceleration",
+        "leg_lengths",
+        "servo_moments",
+        "closure_error",
+        "energy",
+        "work",
+        "controlled",
+    )
+
+    def save(self, path: str | Path) -> Path:
+        """Save as ``.npz`` (arrays, plus events and info as JSON)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {k: getattr(self, k) for k in self._ARRAYS}
+        np.savez_compressed(path, **arrays, events=json.dumps(self.events), info=json.dumps(self.info))
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> SimulationResult:
+        """Load a result written by :meth:`save`."""
+        with np.load(Path(path)) as f:
+            arrays = {k: f[k] for k in cls._ARRAYS}
+            events, info = json.loads(str(f["events"])), json.loads(str(f["info"]))
+        return cls(**arrays, events=events, info=info)
+
+    def deviation(self) -> np.ndarray:
+        """Platform pose minus reference, ``(K, 6)`` [m, rad] (angles as Cardan differences)."""
+        d = self.pose - self.reference
+        d[:, 3:] = (d[:, 3:] + math.pi) % (2 * math.pi) - math.pi
+        return d
+
+    def metrics(self, settle: float = 0.0) -> dict:
+        """RMS and peak deviation per DOF, clamped and controlled, and the isolation in dB per DOF.
+
+        Args:
+            settle: time [s] after the control switches on that is left out of the controlled statistics.
+        """
+        dev = self.deviation()
+        names = ("x", "y", "z", "alpha", "beta", "gamma")
+        out: dict = {"events": list(self.events)}
+        on = self.controlled.copy()
+        if on.any():
+            t_on = self.t[np.argmax(on)]
+            on &= self.t >= t_on + settle
+        off = ~self.controlled
+        for key, mask in (("clamped", off), ("controlled", on)):
+            if mask.any():
+                out[key] = {
+                    "rms": dict(zip(names, np.sqrt(np.mean(dev[mask] ** 2, axis=0)).tolist(), strict=True)),
+                    "peak": dict(zip(names, np.max(np.abs(dev[mask]), axis=0).tolist(), strict=True)),
+                    "samples": int(mask.sum()),
+                }
+        if off.any() and on.any():
+            ratio = np.sqrt(np.mean(dev[off] ** 2, axis=0)) / np.sqrt(np.mean(dev[on] ** 2, axis=0))
+            out["isolation_dB"] = dict(zip(names, (20 * np.log10(ratio)).tolist(), strict=True))
+        if on.any():
+            xy = np.hypot(dev[on, 0], dev[on, 1])
+            out["path_xy_max"] = float(xy.max())
+            out["path_xy_rms"] = float(np.sqrt(np.mean(xy**2)))
+            out["servo_moment_peak"] = float(np.max(np.abs(self.servo_moments[on])))
+            out["servo_moment_rms"] = float(np.sqrt(np.mean(self.servo_moments[on] ** 2)))
+        out["closure_error_max"] = float(np.max(self.closure_error))
+        e = self.energy - self.energy[0] - self.work
+        out["energy_account_residual_max"] = float(np.max(np.abs(e)))
+        return out
+
+
+def _batch1(x: np.ndarray) -> np.ndarray:
+    return np.asarray(x, dtype=float).reshape(-1)
+
+
+class Plant:
+    """The simulated hexapod.
+
+    Args:
+        design: the real hexapod.
+        spindle: the plant's spindle model, ``"helical"`` (exact; default), ``"mimic"`` (exact) or ``"armature"``.
+        dt: integration step [s].
+        integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
+        baumgarte: ``(Kp, Kd)`` [1/s^2, 1/s]; default a double pole at ``0.05 / dt``.
+        saturation: clip the servo moments at this magnitude [N m]; ``True`` for the motor's peak torque.
+        closure_tolerance: closure error [m] above which a run stops (a sign of a failed integration).
+    """
+
+    def __init__(
+        self,
+        design: HexapodDesign,
+        *,
+        spindle: str = "helical",
+        dt: float = 2.5e-4,
+        integrator: str = "rk4",
+        baumgarte: tuple[float, float] | None = None,
+        saturation: float | bool | None = None,
+        closure_tolerance: float = 1e-4,
+    ) -> None:
+        self.design = design
+        self.model = HexapodModel(design, spindle=spindle, moving_base=True)
+        self.dt = as_scalar(dt, "dt")
+        if self.dt <= 0:
+            raise InputError(f"dt: must be > 0, got {dt}")
+        if integrator not in ("rk4", "euler"):
+            raise InputError(f"integrator: expected 'rk4' or 'euler', got {integrator!r}")
+        self.integrator = integrator
+        if baumgarte is None:
+            w = BAUMGARTE_STEP_FRACTION / self.dt
+            baumgarte = (w * w, 2.0 * w)
+        kp, kd = (as_scalar(baumgarte[0], "baumgarte Kp"), as_scalar(baumgarte[1], "baumgarte Kd"))
+        if kp < 0 or kd < 0:
+            raise InputError(f"baumgarte: gains must be >= 0, got {baumgarte}")
+        if math.sqrt(kp) * self.dt > MAX_BAUMGARTE_STEP:
+            raise InputError(
+                f"baumgarte: sqrt(Kp) * dt = {math.sqrt(kp) * self.dt:.3g} > {MAX_BAUMGARTE_STEP}: "
+                "unstable with this step"
+            )
+        self.baumgarte = (kp, kd)
+        if saturation is True:
+            saturation = design.motor_torque_peak
+        self.saturation = None if saturation in (None, False) else as_scalar(saturation, "saturation")
+        self.closure_tolerance = closure_tolerance
+        m = self.model
+        self._pq, self._pv = m.platform_q, m.platform_v
+        self._bq, self._bv = m.base_q, m.base_v
+        self._leg_q = m.leg_q.ravel()
+        self._leg_v = m.leg_v.ravel()
+
+    # ------------------------------------------------------------------ base and platform state
+    def base_coordinates(self, base: Motion, t: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The base free-flyer's ``q`` (N, 7), ``v`` (N, 6) and ``a`` (N, 6) (Pinocchio, local) at times ``t``."""
+        s = base.sample(t)
+        R = rotation_matrix(s.pose[:, 3:])
+        Rt = np.swapaxes(R, -1, -2)
+        q = np.concatenate([s.pose[:, :3], quaternion_from_matrix(R)], axis=-1)
+        vl = np.einsum("nij,nj->ni", Rt, s.twist[:, :3])
+        wl = np.einsum("nij,nj->ni", Rt, s.twist[:, 3:])
+        al = np.einsum("nij,nj->ni", Rt, s.acceleration[:, :3]) - cross(wl, vl)
+        a = np.concatenate([al, np.einsum("nij,nj->ni", Rt, s.acceleration[:, 3:])], axis=-1)
+        return q, np.concatenate([vl, wl], axis=-1), a
+
+    def prepare_base(self, base: Motion, duration: float) -> None:
+        """Tabulate the base motion on the half-step grid of the integrators (RK4's stage times), once per run."""
+        n = round(duration / self.dt) + 2
+        self._base_table = self.base_coordinates(base, np.arange(2 * n + 1) * (0.5 * self.dt))
+        self._base_motion = base
+
+    def platform_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The platform pose ``(6,)`` and twist ``[t_dot; omega]`` in {I} from a tree state."""
+        R = matrix_from_quaternion(q[self._pq + 3 : self._pq + 7])
+        pose = np.concatenate([q[self._pq : self._pq + 3], cardan_angles(R)])
+        twist = np.concatenate([R @ v[self._pv : self._pv + 3], R @ v[self._pv + 3 : self._pv + 6]])
+        return pose, twist
+
+    def leg_lengths(self, q: np.ndarray) -> np.ndarray:
+        """Leg lengths ``(6,)`` [m] from the tree's stroke coordinates."""
+        c = q[self.model.leg_q[:, 2]]
+        if self.model.spindle == "helical":
+            return self.design.leg_length_min + self.design.pitch * c
+        return c
+
+    # ------------------------------------------------------------------ dynamics
+    def acceleration(
+        self, q: np.ndarray, v: np.ndarray, servo_moments: np.ndarray, base_a: np.ndarray
+    ) -> tuple[np.ndarray, float]:
+        """Tree accelerations ``(nv,)`` and the power of servos and base [W] at one state."""
+        tau = self.model._servo_torque_1(servo_moments)
+        a, _, tau_base = self.model.constrained_dynamics(q, v, tau, base_a, self.baumgarte)
+        power = float(tau @ v) + float(tau_base @ v[self._bv : self._bv + 6])
+        return a, power
+
+    def _qdot(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Time derivative of the embedded coordinates (legs: ``v``; free-flyers: ``R v_lin`` and quaternion)."""
+        qd = np.zeros_like(q)
+        qd[self._leg_q] = v[self._leg_v]
+        for iq, iv in ((self._pq, self._pv), (self._bq, self._bv)):
+            x, y, z, w = q[iq + 3 : iq + 7].tolist()
+            vx, vy, vz, ox, oy, oz = v[iv : iv + 6].tolist()
+            # R v_lin with R the quaternion's rotation, written out (this is the integrators' inner loop)
+            qd[iq : iq + 3] = (
+                (1 - 2 * (y * y + z * z)) * vx + 2 * (x * y - z * w) * vy + 2 * (x * z + y * w) * vz,
+                2 * (x * y + z * w) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z - x * w) * vz,
+                2 * (x * z - y * w) * vx + 2 * (y * z + x * w) * vy + (1 - 2 * (x * x + y * y)) * vz,
+            )
+            qd[iq + 3 : iq + 7] = 0.5 * np.array(
+                [
+                    w * ox + y * oz - z * oy,
+                    w * oy + z * ox - x * oz,
+                    w * oz + x * oy - y * ox,
+                    -(x * ox + y * oy + z * oz),
+                ]
+            )
+        return qd
+
+    def _normalise(self, q: np.ndarray) -> None:
+        s = slice(self._pq + 3, self._pq + 7)
+        q[s] /= np.linalg.norm(q[s])
+
+    def _set_base(self, q: np.ndarray, v: np.ndarray, base: Motion, t: float) -> np.ndarray:
+        table = getattr(self, "_base_table", None)
+        i = round(t / (0.5 * self.dt))
+        if (
+            table is not None
+            and self._base_motion is base
+            and i < table[0].shape[0]
+            and abs(i * 0.5 * self.dt - t) < 1e-9 * self.dt
+        ):
+            qb, vb, ab = table[0][i], table[1][i], table[2][i]
+        else:
+            qb, vb, ab = (x[0] for x in self.base_coordinates(base, t))
+        q[self._bq : self._bq + 7] = qb
+        v[self._bv : self._bv + 6] = vb
+        return ab
+
+    def step(
+        self, q: np.ndarray, v: np.ndarray, t: float, servo_moments: np.ndarray, base: Motion
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """One integration step from ``t``; returns the new ``q``, ``v`` and the work done over the step [J]."""
+        dt = self.dt
+        q, v = q.copy(), v.copy()
+        if self.integrator == "euler":
+            ab = self._set_base(q, v, base, t)
+            a, p0 = self.acceleration(q, v, servo_moments, ab)
+            v_new = v + dt * a
+            q_new = pin.integrate(self.model.model, q, v_new * dt)
+            ab1 = self._set_base(q_new, v_new, base, t + dt)
+            _, p1 = self.acceleration(q_new, v_new, servo_moments, ab1)
+            return q_new, v_new, 0.5 * dt * (p0 + p1)
+        ks_q, ks_v, ps = [], [], []
+        for c in (0.0, 0.5, 0.5, 1.0):
+            if not ks_q:
+                qs, vs = q, v
+            else:
+                qs = q + c * dt * ks_q[-1]
+                vs = v + c * dt * ks_v[-1]
+                self._normalise(qs)
+            ab = self._set_base(qs, vs, base, t + c * dt)
+            a, p = self.acceleration(qs, vs, servo_moments, ab)
+            ks_q.append(self._qdot(qs, vs))
+            ks_v.append(a)
+            ps.append(p)
+        q_new = q + dt / 6.0 * (ks_q[0] + 2 * ks_q[1] + 2 * ks_q[2] + ks_q[3])
+        v_new = v + dt / 6.0 * (ks_v[0] + 2 * ks_v[1] + 2 * ks_v[2] + ks_v[3])
+        self._normalise(q_new)
+        self._set_base(q_new, v_new, base, t + dt)
+        work = dt / 6.0 * (ps[0] + 2 * ps[1] + 2 * ps[2] + ps[3])
+        return q_new, v_new, work
+
+    def closure_error(self, q: np.ndarray) -> float:
+        """The largest tip-anchor distance [m]."""
+        return float(np.max(self.model.closure_error(q)))
+
+    def check_limits(self, q: np.ndarray, pose: np.ndarray, base_pose: np.ndarray) -> str | None:
+        """A message naming the leg and the limit if the state is beyond a stroke or joint limit, else ``None``."""
+        d = self.design
+        b = self.leg_lengths(q)
+        for i in range(6):
+            if not d.leg_length_min <= b[i] <= d.leg_length_max:
+                return f"leg {i}: stroke limit, b = {b[i]:.6f} m not in [{d.leg_length_min}, {d.leg_length_max}] m"
+        u = q[self.model.leg_q[:, :2]]
+        for i in range(6):
+            if np.max(np.abs(u[i])) > d.u_joint_limit:
+                return f"leg {i}: u_joint limit, |theta| = {np.max(np.abs(u[i])):.4f} rad > {d.u_joint_limit:.4f} rad"
+        sph = inverse_kinematics(d, pose, base_pose).spherical_joint_angles
+        for i in range(6):
+            if sph[i] > d.spherical_joint_limit:
+                return f"leg {i}: spherical_joint limit, {sph[i]:.4f} rad > {d.spherical_joint_limit:.4f} rad"
+        return None
+
+    def initial_state(
+        self, pose: np.ndarray, twist: np.ndarray, base: Motion, t: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Tree ``(q, v)`` consistent with the closures for a platform state and the base at time ``t``."""
+        s = base.sample(t)
+        st = self.model.tree_state(pose, twist, np.zeros(6), s.pose, s.twist, s.acceleration)
+        return st.q[0], st.v[0]
+
+
+def _rigid_follow(base_sample, relative: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
+    """Platform pose and twist when the legs are clamped: a rigid body moving with the base."""
+    R_B = rotation_matrix(base_sample.pose[0, 3:])
+    t_B = base_sample.pose[0, :3]
+    R = R_B @ relative.rotation
+    t = t_B + R_B @ relative.translation
+    w_B = base_sample.twist[0, 3:]
+    v = base_sample.twist[0, :3] + cross(w_B, t - t_B)
+    return np.concatenate([t, cardan_angles(R)]), np.concatenate([v, w_B])
+
+
+def simulate(
+    plant: Plant,
+    controller: Controller | None,
+    *,
+    duration: float,
+    reference: Motion | None = None,
+    base: Motion | None = None,
+    clamp_until: float = 0.0,
+    delay_samples: int = 0,
+    sensors: Callable[[Measurement], Measurement] | None = None,
+    on_limit: str = "raise",
+    progress: Callable[[float], None] | None = None,
+) -> SimulationResult:
+    """Run the closed loop from ``t = 0`` for ``duration`` seconds.
+
+    Args:
+        plant: the simulated hexapod.
+        controller: the controller (its ``rate`` sets the sampling); ``None`` applies zero moments at 1 kHz.
+        duration: [s].
+        reference: the platform reference (default: the design's home pose, still).
+        base: the prescribed base motion (default: at rest at {I}).
+        clamp_until: the legs are clamped (the platform moves rigidly with the base, at the reference's
+            initial pose relative to the base) until this time [s]; then the controller takes over.
+        delay_samples: apply each output this many samples late (computation or measurement delay).
+        sensors: a function turning the true :class:`Measurement` into the measured one (noise, filters).
+        on_limit: ``"raise"`` (``WorkspaceError`` with ``.result``) or ``"stop"`` (return with an event).
+        progress: called with the fraction done, now and then.
+    """
+    reference = reference if reference is not None else FixedPose(plant.design.home_pose)
+    base = base if base is not None else FixedPose(np.zeros(6))
+    rate = controller.rate if controller is not None else 1000.0
+    Tc = 1.0 / rate
+    n_sub = max(1, round(Tc / plant.dt))
+    if abs(n_sub * plant.dt - Tc) > 1e-12 * Tc:
+        raise InputError(f"the plant step {plant.dt} s must divide the control period {Tc} s")
+    if on_limit not in ("raise", "stop"):
+        raise InputError(f"on_limit: expected 'raise' or 'stop', got {on_limit!r}")
+    n = round(duration * rate)
+    plant.prepare_base(base, duration)
+    channels = ("pose", "twist", "reference", "base_pose", "base_twist", "base_acc", "b", "u")
+    rec = {k: np.zeros((n + 1, 6)) for k in channels}
+    t_rec = np.arange(n + 1) * Tc
+    closure = np.zeros(n + 1)
+    energy = np.zeros(n + 1)
+    work = np.zeros(n + 1)
+    controlled = np.zeros(n + 1, dtype=bool)
+    events: list[str] = []
+
+    ref0 = reference.sample(0.0)
+    relative = pin.SE3(rotation_matrix(ref0.pose[0, 3:]), ref0.pose[0, :3].copy())  # clamped pose in {B}
+    q = v = None
+    pending = [np.zeros(6)] * delay_samples
+    W = 0.0
+    last = n
+    for k in range(n + 1):
+        t = k * Tc
+        bs = base.sample(t)
+        rs = reference.sample(t)
+        clamped = t < clamp_until
+        if clamped:
+            pose, twist = _rigid_follow(bs, relative)
+            u = np.zeros(6)
+        else:
+            if q is None:
+                if clamp_until > 0.0:
+                    pose0, twist0 = _rigid_follow(bs, relative)
+                else:
+                    pose0, twist0 = rs.pose[0], rs.twist[0]
+                q, v = plant.initial_state(pose0, twist0, base, t)
+            pose, twist = plant.platform_state(q, v)
+        if not clamped:
+            true = Measurement(t, pose, twist, bs.pose[0], bs.twist[0], bs.acceleration[0])
+            meas = sensors(true) if sensors is not None else true
+            ref = Reference(rs.pose[0], rs.twist[0], rs.acceleration[0])
+            u_new = controller.update(meas, ref) if controller is not None else np.zeros(6)
+            pending.append(np.asarray(u_new, dtype=float))
+            u = pending.pop(0)
+            if plant.saturation is not None:
+                u = np.clip(u, -plant.saturation, plant.saturation)
+        rec["pose"][k], rec["twist"][k], rec["reference"][k] = pose, twist, rs.pose[0]
+        rec["base_pose"][k], rec["base_twist"][k], rec["base_acc"][k] = bs.pose[0], bs.twist[0], bs.acceleration[0]
+        rec["u"][k] = u
+        controlled[k] = not clamped
+        if clamped:
+            rec["b"][k] = inverse_kinematics(plant.design, pose, bs.pose[0]).b
+        else:
+            rec["b"][k] = plant.leg_lengths(q)
+            closure[k] = plant.closure_error(q)
+            T, U = plant.model.energy(q, v)
+            if not controlled[:k].any():
+                W = 0.0  # the energy account starts when the dynamics do
+            energy[k], work[k] = T + U, W
+            msg = plant.check_limits(q, pose, bs.pose[0])
+            if msg is None and closure[k] > plant.closure_tolerance:
+                msg = f"loop-closure error {closure[k]:.3e} m > {plant.closure_tolerance:.1e} m"
+            if msg is not None:
+                events.append(f"t = {t:.4f} s: {msg}")
+                last = k
+                break
+        if k == n:
+            break
+        if not clamped:
+            for j in range(n_sub):
+                q, v, dW = plant.step(q, v, t + j * plant.dt, u, base)
+                W += dW
+                if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+                    res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
+                    raise SimulationError(f"non-finite state at t = {t + (j + 1) * plant.dt:.6f} s", res)
+        if progress is not None and k % max(1, n // 100) == 0:
+            progress(k / n)
+    if not controlled.any():
+        energy[:] = 0.0
+    else:
+        first = int(np.argmax(controlled))
+        energy[:first] = energy[first]
+    res = _result(rec, t_rec, closure, energy, work, controlled, events, last, plant, controller)
+    if events and on_limit == "raise":
+        err = WorkspaceError(None, "simulation", float("nan"), float("nan"), float("nan"))
+        err.args = (f"the run stopped: {events[-1]}",)
+        err.result = res  # type: ignore[attr-defined]
+        raise err
+    return res
+
+
+def _result(rec, t_rec, closure, energy, work, controlled, events, last, plant, controller) -> SimulationResult:
+    k = last + 1
+    info = {
+        "dt": plant.dt,
+        "integrator": plant.integrator,
+        "plant_spindle": plant.model.spindle,
+        "baumgarte": list(plant.baumgarte),
+        "saturation": plant.saturation,
+        "controller": None if controller is None else controller.name,
+        "controller_model": None if controller is None else controller.internal.name,
+        "rate": None if controller is None else controller.rate,
+    }
+    return SimulationResult(
+        t=t_rec[:k],
+        pose=rec["pose"][:k],
+        twist=rec["twist"][:k],
+        reference=rec["reference"][:k],
+        base_pose=rec["base_pose"][:k],
+        base_twist=rec["base_twist"][:k],
+        base_acceleration=rec["base_acc"][:k],
+        leg_lengths=rec["b"][:k],
+        servo_moments=rec["u"][:k],
+        closure_error=closure[:k],
+        energy=energy[:k],
+        work=work[:k],
+        controlled=controlled[:k],
+        events=list(events),
+        info=info,
+    )
+
+
+__all__ = ["Plant", "SimulationError", "SimulationResult", "simulate"]
