@@ -227,12 +227,16 @@ class HexapodModel:
         for cm in self.constraint_models:
             self.constraint_datas.append(cm.createData())
         self._leg_v = self.leg_v.ravel()
-        self._known_v = np.arange(self.base_v, self.base_v + 6) if moving_base else np.zeros(0, dtype=int)
-        self._free_v = np.setdiff1d(np.arange(self.nv), self._known_v)
         self._stroke_v = self.leg_v[:, 2].copy()
         self._servo_scale = 1.0 / (design.pitch * self.stroke_scale)
-        self._ix_free_free = np.ix_(self._free_v, self._free_v)
-        self._ix_free_known = np.ix_(self._free_v, self._known_v)
+        if moving_base:
+            assert self.base_v == 0, "the base free-flyer must come first in the tree"
+            self._known_slice, self._free_slice = slice(0, 6), slice(6, self.nv)
+        else:
+            self._known_slice, self._free_slice = slice(0, 0), slice(0, self.nv)
+        nf = self.nv - (6 if moving_base else 0)
+        self._kkt = np.zeros((nf + 18, nf + 18))
+        self._kkt_rhs = np.zeros(nf + 18)
         # The closure points sit at the stroke joints' origins (tips) and at o_i on the platform joint (anchors).
         self._stroke_joints = [int(j) for j in self.leg_joints[:, 2]]
         self._platform_joint = jp
@@ -430,20 +434,22 @@ class HexapodModel:
             ab = np.zeros(6) if base_acceleration is None else np.asarray(base_acceleration, dtype=float)
         else:
             ab = np.zeros(0)
-        known, free = self._known_v, self._free_v
-        rhs_dyn = tau[free] - h[free] - M_t[self._ix_free_known] @ ab
-        rhs_con = -gamma - K[:, known] @ ab
-        nf = free.size
-        kkt = np.zeros((nf + 18, nf + 18))
-        kkt[:nf, :nf] = M_t[self._ix_free_free]
-        kkt[:nf, nf:] = -K[:, free].T
-        kkt[nf:, :nf] = K[:, free]
-        sol = np.linalg.solve(kkt, np.concatenate([rhs_dyn, rhs_con]))
-        a = np.zeros(nv)
-        a[free] = sol[:nf]
-        a[known] = ab
+        kn, fr = self._known_slice, self._free_slice  # the base's velocities come first in the tree
+        nf = self.nv - (6 if self.moving_base else 0)
+        K_f = K[:, fr]
+        kkt = self._kkt
+        kkt[:nf, :nf] = M_t[fr, fr]
+        kkt[:nf, nf:] = -K_f.T
+        kkt[nf:, :nf] = K_f
+        rhs = self._kkt_rhs
+        rhs[:nf] = tau[fr] - h[fr] - M_t[fr, kn] @ ab
+        rhs[nf:] = -gamma - K[:, kn] @ ab
+        sol = np.linalg.solve(kkt, rhs)
+        a = np.empty(nv)
+        a[fr] = sol[:nf]
+        a[kn] = ab
         lam = sol[nf:]
-        tau_base = M_t[known] @ a + h[known] - tau[known] - K[:, known].T @ lam
+        tau_base = M_t[kn] @ a + h[kn] - tau[kn] - K[:, kn].T @ lam
         return a, lam, tau_base
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:

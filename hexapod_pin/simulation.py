@@ -138,8 +138,14 @@ class SimulationResult:
                     "samples": int(mask.sum()),
                 }
         if off.any() and on.any():
-            ratio = np.sqrt(np.mean(dev[off] ** 2, axis=0)) / np.sqrt(np.mean(dev[on] ** 2, axis=0))
-            out["isolation_dB"] = dict(zip(names, (20 * np.log10(ratio)).tolist(), strict=True))
+            # Only where the clamped platform moved: a DOF the base does not excite has no isolation figure
+            # (its controlled RMS is reported as induced motion instead).
+            rms_off = np.sqrt(np.mean(dev[off] ** 2, axis=0))
+            rms_on = np.sqrt(np.mean(dev[on] ** 2, axis=0))
+            moved = rms_off > 1e-12 * max(1.0, float(np.max(rms_off)))
+            out["isolation_dB"] = {
+                n: float(20 * np.log10(a / b)) for n, a, b, ok in zip(names, rms_off, rms_on, moved, strict=True) if ok
+            }
         if on.any():
             xy = np.hypot(dev[on, 0], dev[on, 1])
             out["path_xy_max"] = float(xy.max())
@@ -383,6 +389,7 @@ def simulate(
     sensors: Callable[[Measurement], Measurement] | None = None,
     on_limit: str = "raise",
     progress: Callable[[float], None] | None = None,
+    reference_lead: float = 0.0,
 ) -> SimulationResult:
     """Run the closed loop from ``t = 0`` for ``duration`` seconds.
 
@@ -398,6 +405,7 @@ def simulate(
         sensors: a function turning the true :class:`Measurement` into the measured one (noise, filters).
         on_limit: ``"raise"`` (``WorkspaceError`` with ``.result``) or ``"stop"`` (return with an event).
         progress: called with the fraction done, now and then.
+        reference_lead: give the controller the reference this far ahead [s] (with a delay predictor).
     """
     reference = reference if reference is not None else FixedPose(plant.design.home_pose)
     base = base if base is not None else FixedPose(np.zeros(6))
@@ -444,7 +452,8 @@ def simulate(
         if not clamped:
             true = Measurement(t, pose, twist, bs.pose[0], bs.twist[0], bs.acceleration[0])
             meas = sensors(true) if sensors is not None else true
-            ref = Reference(rs.pose[0], rs.twist[0], rs.acceleration[0])
+            rl = rs if reference_lead == 0.0 else reference.sample(t + reference_lead)
+            ref = Reference(rl.pose[0], rl.twist[0], rl.acceleration[0])
             u_new = controller.update(meas, ref) if controller is not None else np.zeros(6)
             pending.append(np.asarray(u_new, dtype=float))
             u = pending.pop(0)

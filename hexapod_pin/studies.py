@@ -1,0 +1,337 @@
+"""The paper's two studies (section 7), one command each, and the ladder of imperfections.
+
+Study 1, stabilisation: the platform should stay at ``[0, 0, z_hat, 0, 0, 0]`` while the base is excited with
+band-limited noise (0-5 Hz) about alpha and beta, 42 mm at the border of the lower platform. The legs are
+clamped for the first 5 s, then the controller (eq. 7) takes over. The isolation per DOF is
+``20 log10(rms clamped / rms controlled)``.
+
+Study 2, tracking: the TCP tracks the 120 mm circle ``[r sin(w t), r cos(w t), z_hat, 0, 0, 0]`` under the same
+vibration; the path deviation in x-y, the vertical and the rotation deviations are reported.
+
+Run ``python -m hexapod_pin.studies isolation --out out/isolation`` (or ``tracking``; ``--help`` lists the
+options: duration, controller model, payload error, delay, sensors, saturation, control rate, seed), or
+``python -m hexapod_pin.studies ladder --out out/ladder`` for every rung side by side. Each run writes
+``metrics.json``, ``data.npz`` and PNG plots to its folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .control import InternalModel, StabilizationTracking, pd_gains, perturbed_payload
+from .design import HexapodDesign
+from .design_io import load_design
+from .sensors import ImuSensors, PredictiveSensors
+from .simulation import Plant, SimulationResult, simulate
+from .trajectories import BandLimitedNoise, Circle, FixedPose, Motion, tilt_for_border_displacement
+
+#: The paper's figures, for the side-by-side tables.
+PAPER = {
+    "isolation_dB_alpha_beta": (42.0, 59.0),
+    "path_xy_max_mm": 1.4,
+    "path_xy_rms_mm": 0.5,
+    "vertical_max_mm": 0.2,
+    "rotation_max_deg": 0.18,
+    "rotation_rms_deg": 0.05,
+}
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """Settings of one study run (SI units; the defaults are the paper's conditions).
+
+    Attributes:
+        study: ``"isolation"`` (study 1) or ``"tracking"`` (study 2).
+        duration: total simulated time [s]; clamp_until: legs clamped until then [s] (study 1).
+        settle: time after the switch-on left out of the controlled statistics [s].
+        border_displacement: base excitation at the border of the lower platform [m] (about alpha and beta).
+        f_max: the noise band's upper edge [Hz]; seed: the noise seed.
+        circle_radius [m], circle_period [s], circle_ramp [s]: study 2's reference.
+        rate: control rate [Hz]; bandwidth: PD bandwidth [Hz]; plant_dt: plant step [s] (default: a quarter of
+            the control period, at most 2.5e-4 s).
+        model: ``"full"`` or ``"reduced"`` internal model; payload_mass_error: relative error of the
+            controller's payload mass (0.1 = +10 %).
+        delay_samples: a computation (or measurement) delay in control samples.
+        sensors: ``"perfect"`` or ``"imu"`` (MEMS noise, see :mod:`hexapod_pin.sensors`).
+        predict: compensate the delay by predicting the state one sample ahead (beyond the paper).
+        saturation: clip the servo moments at the motor's peak torque.
+    """
+
+    study: str = "isolation"
+    duration: float = 15.0
+    clamp_until: float = 5.0
+    settle: float = 0.5
+    border_displacement: float = 0.042
+    f_max: float = 5.0
+    seed: int = 1
+    circle_radius: float = 0.12
+    circle_period: float = 4.0
+    circle_ramp: float = 1.0
+    rate: float = 1000.0
+    bandwidth: float = 20.0
+    plant_dt: float | None = None
+    model: str = "reduced"
+    payload_mass_error: float = 0.0
+    delay_samples: int = 0
+    sensors: str = "perfect"
+    predict: bool = False
+    saturation: bool = False
+
+    def __post_init__(self) -> None:
+        if self.study not in ("isolation", "tracking"):
+            raise ValueError(f"study: expected 'isolation' or 'tracking', got {self.study!r}")
+        if self.model not in ("full", "reduced"):
+            raise ValueError(f"model: expected 'full' or 'reduced', got {self.model!r}")
+        if self.sensors not in ("perfect", "imu"):
+            raise ValueError(f"sensors: expected 'perfect' or 'imu', got {self.sensors!r}")
+
+    @property
+    def dt(self) -> float:
+        """The plant step [s]."""
+        if self.plant_dt is not None:
+            return self.plant_dt
+        period = 1.0 / self.rate
+        return period / max(1, math.ceil(period / 2.5e-4 - 1e-9))
+
+
+def base_motion(config: StudyConfig, radius: float) -> BandLimitedNoise:
+    """The base noise of the studies: 0-f_max Hz about alpha and beta, peak tilt from the border displacement."""
+    amp = tilt_for_border_displacement(config.border_displacement, radius)
+    period = max(config.duration, 1.0)
+    return BandLimitedNoise([3, 4], amp, duration=period, seed=config.seed, f_max=config.f_max)
+
+
+def run_study(
+    config: StudyConfig, design: HexapodDesign | None = None, progress=None, base: Motion | None = None
+) -> tuple[SimulationResult, dict]:
+    """Run one study; returns the recorded result and its metrics (with the settings).
+
+    ``base`` replaces the studies' base noise (the frequency response uses it for its multisines).
+    """
+    from .reference_design import BASE_PLATE_RADIUS
+
+    design = design if design is not None else HexapodDesign.default()
+    ctrl_design = design
+    if config.payload_mass_error:
+        ctrl_design = perturbed_payload(design, 1.0 + config.payload_mass_error)
+    internal = InternalModel.full(ctrl_design) if config.model == "full" else InternalModel.reduced(ctrl_design)
+    controller = StabilizationTracking(internal, pd_gains(config.bandwidth), rate=config.rate)
+    plant = Plant(design, dt=config.dt, saturation=True if config.saturation else None)
+    z_hat = float(design.home_pose[2])
+    if config.study == "isolation":
+        reference = FixedPose(np.array([0.0, 0.0, z_hat, 0.0, 0.0, 0.0]))
+        clamp = config.clamp_until
+    else:
+        reference = Circle(
+            config.circle_radius, 2 * math.pi / config.circle_period, z_hat, ramp_time=config.circle_ramp
+        )
+        clamp = 0.0
+    base = base if base is not None else base_motion(config, BASE_PLATE_RADIUS)
+    sensors = None
+    if config.sensors == "imu":
+        sensors = ImuSensors(rate=config.rate, seed=config.seed + 1000)
+    if config.predict:
+        sensors = PredictiveSensors(controller, inner=sensors, delay_samples=config.delay_samples)
+    t0 = time.perf_counter()
+    result = simulate(
+        plant,
+        controller,
+        duration=config.duration,
+        reference=reference,
+        base=base,
+        clamp_until=clamp,
+        delay_samples=config.delay_samples,
+        sensors=sensors,
+        on_limit="stop",
+        progress=progress,
+        reference_lead=config.delay_samples / config.rate if config.predict else 0.0,
+    )
+    wall = time.perf_counter() - t0
+    metrics = study_metrics(result, config)
+    metrics["config"] = dataclasses.asdict(config)
+    metrics["wall_time_s"] = wall
+    metrics["real_time_factor"] = config.duration / wall
+    result.info["config"] = dataclasses.asdict(config)
+    return result, metrics
+
+
+def study_metrics(result: SimulationResult, config: StudyConfig) -> dict:
+    """The study's figures in the paper's units (mm, deg, dB) next to the raw metrics (SI)."""
+    m = result.metrics(settle=config.settle)
+    out: dict = {"raw": m, "events": m["events"]}
+    ctl = m.get("controlled")
+    if ctl is None:
+        return out
+    if config.study == "isolation" and "isolation_dB" in m:
+        out["isolation_dB"] = {k: v for k, v in m["isolation_dB"].items() if math.isfinite(v)}
+        out["induced_rms"] = {"gamma_deg": math.degrees(ctl["rms"]["gamma"]), "z_mm": 1e3 * ctl["rms"]["z"]}
+    out["path_xy_max_mm"] = 1e3 * m["path_xy_max"]
+    out["path_xy_rms_mm"] = 1e3 * m["path_xy_rms"]
+    out["vertical_max_mm"] = 1e3 * ctl["peak"]["z"]
+    rot = ("alpha", "beta", "gamma")
+    out["rotation_max_deg"] = math.degrees(max(ctl["peak"][k] for k in rot))
+    out["rotation_rms_deg"] = math.degrees(max(ctl["rms"][k] for k in rot))
+    out["servo_moment_peak_Nm"] = m["servo_moment_peak"]
+    out["servo_moment_rms_Nm"] = m["servo_moment_rms"]
+    out["closure_error_max_m"] = m["closure_error_max"]
+    return out
+
+
+def write_outputs(result: SimulationResult, metrics: dict, out: Path, title: str = "") -> list[Path]:
+    """Write ``metrics.json``, ``data.npz`` and the plots into ``out``; return the files."""
+    out.mkdir(parents=True, exist_ok=True)
+    files = [out / "metrics.json", result.save(out / "data.npz")]
+    files[0].write_text(json.dumps(metrics, indent=2, default=float))
+    files += plot_result(result, out, title or metrics.get("config", {}).get("study", ""))
+    return files
+
+
+def plot_result(result: SimulationResult, out: Path, title: str) -> list[Path]:
+    """Deviation of each DOF over time (mm, deg), the servo moments and, for tracking, the x-y path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    dev = result.deviation()
+    scale = np.array([1e3, 1e3, 1e3, 180 / math.pi, 180 / math.pi, 180 / math.pi])
+    labels = ["x [mm]", "y [mm]", "z [mm]", "alpha [deg]", "beta [deg]", "gamma [deg]"]
+    fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    for j, ax in enumerate(axes.T.ravel()):
+        ax.plot(result.t, dev[:, j] * scale[j], lw=0.7)
+        ax.set_ylabel(labels[j])
+        ax.grid(alpha=0.3)
+        if result.controlled.any() and not result.controlled.all():
+            ax.axvline(result.t[np.argmax(result.controlled)], color="k", ls="--", lw=0.8)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(f"{title}: platform deviation from the reference (dashed: control on)")
+    fig.tight_layout()
+    files = [out / "deviation.png"]
+    fig.savefig(files[0], dpi=110)
+    plt.close(fig)
+
+    on = result.controlled
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(result.t[on], result.servo_moments[on], lw=0.6)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("servo moment [N m]")
+    ax.set_title(f"{title}: servo moments (legs 0-5)")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    files.append(out / "servo_moments.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    if not (result.controlled.all() and np.ptp(result.reference[:, 0]) > 1e-3):
+        return files
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    a1.plot(result.reference[:, 0] * 1e3, result.reference[:, 1] * 1e3, "k--", lw=0.8, label="reference")
+    a1.plot(result.pose[:, 0] * 1e3, result.pose[:, 1] * 1e3, lw=0.8, label="TCP")
+    a1.set_aspect("equal")
+    a1.set_xlabel("x [mm]")
+    a1.set_ylabel("y [mm]")
+    a1.legend()
+    a2.plot(result.t, np.hypot(dev[:, 0], dev[:, 1]) * 1e3, lw=0.7)
+    a2.set_xlabel("t [s]")
+    a2.set_ylabel("x-y path deviation [mm]")
+    a2.grid(alpha=0.3)
+    fig.suptitle(f"{title}: circle tracking under base vibration")
+    fig.tight_layout()
+    files.append(out / "path.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+    return files
+
+
+def _progress_bar(label: str):
+    last = [-1]
+
+    def report(fraction: float) -> None:
+        pct = int(100 * fraction)
+        if pct // 5 != last[0] // 5:
+            last[0] = pct
+            print(f"\r{label}: [{'#' * (pct // 5):<20}] {pct:3d} %", end="", flush=True)
+
+    return report
+
+
+def _config_from_args(args: argparse.Namespace, study: str) -> StudyConfig:
+    kw = {
+        k: getattr(args, k)
+        for k in (
+            "duration",
+            "seed",
+            "rate",
+            "bandwidth",
+            "model",
+            "payload_mass_error",
+            "delay_samples",
+            "sensors",
+            "predict",
+            "saturation",
+            "plant_dt",
+        )
+        if getattr(args, k, None) is not None
+    }
+    if args.clamp_until is not None:
+        kw["clamp_until"] = args.clamp_until
+    elif "duration" in kw and kw["duration"] <= StudyConfig.clamp_until:
+        kw["clamp_until"] = kw["duration"] / 3.0  # a short run keeps the clamped third for the reference RMS
+    if "duration" in kw:
+        controlled = kw["duration"] - (kw.get("clamp_until", StudyConfig.clamp_until) if study == "isolation" else 0)
+        kw["settle"] = min(StudyConfig.settle, 0.25 * controlled)
+    return StudyConfig(study=study, **kw)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m hexapod_pin.studies {isolation,tracking,ladder} --out DIR [options]``."""
+    ap = argparse.ArgumentParser(prog="python -m hexapod_pin.studies", description=__doc__.split("\n\n")[0])
+    ap.add_argument("study", choices=["isolation", "tracking", "ladder", "rates"])
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default: out/<study>)")
+    ap.add_argument("--design", type=Path, help="design file (TOML); default: the reference design")
+    ap.add_argument("--duration", type=float, help="simulated time [s]")
+    ap.add_argument("--clamp-until", dest="clamp_until", type=float, help="legs clamped until [s] (study 1)")
+    ap.add_argument("--seed", type=int, help="noise seed")
+    ap.add_argument("--rate", type=float, help="control rate [Hz]")
+    ap.add_argument("--bandwidth", type=float, help="PD bandwidth [Hz]")
+    ap.add_argument("--plant-dt", dest="plant_dt", type=float, help="plant step [s]")
+    ap.add_argument("--model", choices=["full", "reduced"], help="controller model")
+    ap.add_argument("--payload-mass-error", dest="payload_mass_error", type=float, help="e.g. 0.1 for +10 %%")
+    ap.add_argument("--delay-samples", dest="delay_samples", type=int, help="computation delay [samples]")
+    ap.add_argument("--sensors", choices=["perfect", "imu"])
+    ap.add_argument("--predict", action="store_true", default=None, help="one-sample-ahead prediction")
+    ap.add_argument("--saturation", action="store_true", default=None, help="clip at the motor's peak torque")
+    ap.add_argument("--quiet", action="store_true")
+    args = ap.parse_args(argv)
+    design = load_design(args.design) if args.design else HexapodDesign.default()
+    out = args.out or Path("out") / args.study
+    if args.study in ("ladder", "rates"):
+        from .ladder import run_ladder, run_rate_sweep
+
+        runner = run_ladder if args.study == "ladder" else run_rate_sweep
+        runner(design, out, duration=args.duration, seed=args.seed, verbose=not args.quiet)
+        return 0
+    config = _config_from_args(args, args.study)
+    progress = None if args.quiet else _progress_bar(args.study)
+    result, metrics = run_study(config, design, progress)
+    files = write_outputs(result, metrics, out, args.study)
+    if not args.quiet:
+        print()
+    summary = {k: v for k, v in metrics.items() if k not in ("raw", "config")}
+    print(json.dumps(summary, indent=2, default=float))
+    print("wrote " + ", ".join(str(f) for f in files))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

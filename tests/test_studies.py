@@ -1,0 +1,86 @@
+"""Short versions of the paper's two studies, the ladder table and the transmissibility (full runs: commands)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hexapod_pin.frequency_response import transmissibility
+from hexapod_pin.ladder import ladder_table
+from hexapod_pin.studies import PAPER, StudyConfig, main, run_study, write_outputs
+
+#: A rigid (clamped) platform reproduces the base rotation exactly: the ratio is 1 up to round-off.
+CLAMPED_TOL_DB = 1e-9
+
+
+@pytest.fixture(scope="module")
+def isolation_run():
+    config = StudyConfig(study="isolation", duration=1.2, clamp_until=0.5, settle=0.2, model="reduced")
+    return config, *run_study(config)
+
+
+def test_short_isolation_study_beats_the_paper(isolation_run):
+    config, result, metrics = isolation_run
+    iso = metrics["isolation_dB"]
+    print(
+        f"\nshort study 1 (reduced model, 0.5 s clamped + 0.7 s): alpha {iso['alpha']:.1f}, beta {iso['beta']:.1f} dB"
+    )
+    assert iso["alpha"] > PAPER["isolation_dB_alpha_beta"][0] and iso["beta"] > PAPER["isolation_dB_alpha_beta"][0]
+    assert "gamma" not in iso  # the base does not turn about gamma: no isolation figure, an induced motion
+    assert metrics["induced_rms"]["gamma_deg"] >= 0.0
+    assert not metrics["events"]
+    assert result.controlled.sum() == round((config.duration - config.clamp_until) * config.rate) + 1
+    clamped = ~result.controlled
+    assert np.max(np.abs(result.leg_lengths[clamped] - result.leg_lengths[0])) < 1e-12  # legs really clamped
+
+
+def test_outputs_are_written(isolation_run, tmp_path):
+    _, result, metrics = isolation_run
+    files = write_outputs(result, metrics, tmp_path, "test")
+    names = {f.name for f in files}
+    assert {"metrics.json", "data.npz", "deviation.png", "servo_moments.png"} <= names
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert saved["isolation_dB"] == pytest.approx(metrics["isolation_dB"])
+
+
+def test_short_tracking_study():
+    config = StudyConfig(study="tracking", duration=0.8, circle_ramp=0.3, model="reduced", delay_samples=1)
+    result, metrics = run_study(config)
+    print(f"\nshort study 2: path max {metrics['path_xy_max_mm']:.4f} mm, rms {metrics['path_xy_rms_mm']:.4f} mm")
+    assert metrics["path_xy_max_mm"] < PAPER["path_xy_max_mm"]
+    assert metrics["path_xy_rms_mm"] < PAPER["path_xy_rms_mm"]
+    assert metrics["rotation_max_deg"] < PAPER["rotation_max_deg"]
+    r = np.hypot(result.reference[:, 0], result.reference[:, 1])
+    assert np.max(np.abs(r - config.circle_radius)) < 1e-12
+
+
+def test_cli_runs_a_study(tmp_path, capsys):
+    assert main(["isolation", "--duration", "0.6", "--out", str(tmp_path), "--quiet", "--model", "full"]) == 0
+    out = capsys.readouterr().out
+    assert "isolation_dB" in out and (tmp_path / "metrics.json").exists()
+
+
+def test_ladder_table_lists_the_paper_first():
+    summary = {
+        "paper": PAPER,
+        "rungs": {"1 ideal": {"isolation": {"isolation_dB": {"alpha": 70.0, "beta": 71.0}}, "tracking": {}}},
+        "numerical_floor": {"integration_error_rms": 1e-9, "smallest_motion_rms": 1e-6, "margin_dB": 60.0},
+    }
+    table = ladder_table(summary)
+    lines = table.splitlines()
+    assert lines[2].startswith("| paper") and "| 70.0 | 71.0 |" in lines[3]
+    assert "60.0 dB below" in table
+
+
+def test_transmissibility_clamped_is_rigid_and_control_isolates():
+    res = transmissibility(period=0.5, settle=0.2, f_min=2.0, f_max=10.0, dofs=[4], jobs=1)
+    clamped = 20 * np.log10(np.abs(res["clamped"]["beta"]))
+    controlled = 20 * np.log10(np.abs(res["controlled"]["beta"]))
+    print(f"\ntransmissibility beta 2-10 Hz: controlled {controlled.round(1)} dB")
+    assert np.max(np.abs(clamped)) < CLAMPED_TOL_DB
+    assert np.all(controlled < -20.0)
+    assert np.all(np.diff(controlled) > 0)  # the residual grows with frequency (delay and hold)
+    assert math.isclose(res["frequencies"][0], 2.0)
