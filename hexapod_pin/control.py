@@ -26,6 +26,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from ._checks import as_array, as_scalar
 from .design import HexapodDesign, RigidBody
@@ -60,7 +61,10 @@ def pd_gains(bandwidth_hz: float | np.ndarray = DEFAULT_BANDWIDTH) -> PDGains:
     Args:
         bandwidth_hz: scalar or ``(6,)`` [Hz], > 0.
     """
-    f = np.broadcast_to(np.asarray(bandwidth_hz, dtype=float), (6,)).copy()
+    try:
+        f = np.broadcast_to(np.asarray(bandwidth_hz, dtype=float), (6,)).copy()
+    except (TypeError, ValueError) as err:
+        raise InputError(f"bandwidth_hz: expected a number or 6 numbers, got {bandwidth_hz!r}") from err
     if not np.all(np.isfinite(f)) or np.any(f <= 0):
         raise InputError(f"bandwidth_hz: expected positive finite values, got {bandwidth_hz!r}")
     w = 2.0 * math.pi * f
@@ -169,12 +173,7 @@ def pose_error(reference_pose: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """``[t_ref - t; log(R_ref R^T)]`` ``(6,)``: position error and rotation vector in {I} [m, rad]."""
     R_ref = rotation_matrix(reference_pose[3:])
     R = rotation_matrix(pose[3:])
-    E = R_ref @ R.T
-    cos = np.clip((np.trace(E) - 1.0) / 2.0, -1.0, 1.0)
-    angle = math.acos(cos)
-    vee = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-    k = 0.5 if angle < 1e-8 else angle / (2.0 * math.sin(angle))
-    return np.concatenate([reference_pose[:3] - pose[:3], k * vee])
+    return np.concatenate([reference_pose[:3] - pose[:3], pin.log3(R_ref @ R.T)])  # log3: accurate up to pi
 
 
 class Controller:

@@ -37,8 +37,9 @@ from .trajectories import FixedPose, Motion
 
 #: Largest allowed ``sqrt(Kp) dt`` of the Baumgarte stabilisation (a run diverged at 1 with dt = 1e-3).
 MAX_BAUMGARTE_STEP = 0.5
-#: Default Baumgarte natural frequency as a fraction of the step rate: ``sqrt(Kp) dt = 0.05``.
-BAUMGARTE_STEP_FRACTION = 0.05
+#: Default Baumgarte natural frequency [rad/s], a double pole: fixed, not scaled with the step, so that the
+#: stabilisation term stays O(1) in the dynamics and RK4 keeps its fourth order (``sqrt(Kp) dt = 0.1`` at 1 ms).
+BAUMGARTE_OMEGA = 100.0
 
 
 class SimulationError(HexapodError, RuntimeError):
@@ -170,7 +171,7 @@ class Plant:
         spindle: the plant's spindle model, ``"helical"`` (exact; default), ``"mimic"`` (exact) or ``"armature"``.
         dt: integration step [s].
         integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
-        baumgarte: ``(Kp, Kd)`` [1/s^2, 1/s]; default a double pole at ``0.05 / dt``.
+        baumgarte: ``(Kp, Kd)`` [1/s^2, 1/s]; default a double pole at :data:`BAUMGARTE_OMEGA`.
         saturation: clip the servo moments at this magnitude [N m]; ``True`` for the motor's peak torque.
         closure_tolerance: closure error [m] above which a run stops (a sign of a failed integration).
     """
@@ -195,7 +196,7 @@ class Plant:
             raise InputError(f"integrator: expected 'rk4' or 'euler', got {integrator!r}")
         self.integrator = integrator
         if baumgarte is None:
-            w = BAUMGARTE_STEP_FRACTION / self.dt
+            w = BAUMGARTE_OMEGA
             baumgarte = (w * w, 2.0 * w)
         kp, kd = (as_scalar(baumgarte[0], "baumgarte Kp"), as_scalar(baumgarte[1], "baumgarte Kd"))
         if kp < 0 or kd < 0:
@@ -340,21 +341,22 @@ class Plant:
         """The largest tip-anchor distance [m]."""
         return float(np.max(self.model.closure_error(q)))
 
-    def check_limits(self, q: np.ndarray, pose: np.ndarray, base_pose: np.ndarray) -> str | None:
-        """A message naming the leg and the limit if the state is beyond a stroke or joint limit, else ``None``."""
+    def check_limits(self, q: np.ndarray, pose: np.ndarray, base_pose: np.ndarray) -> WorkspaceError | None:
+        """A :class:`WorkspaceError` naming the leg and the limit if the state is beyond one, else ``None``."""
         d = self.design
         b = self.leg_lengths(q)
         for i in range(6):
             if not d.leg_length_min <= b[i] <= d.leg_length_max:
-                return f"leg {i}: stroke limit, b = {b[i]:.6f} m not in [{d.leg_length_min}, {d.leg_length_max}] m"
+                return WorkspaceError(i, "stroke", float(b[i]), d.leg_length_min, d.leg_length_max, unit="m")
         u = q[self.model.leg_q[:, :2]]
         for i in range(6):
-            if np.max(np.abs(u[i])) > d.u_joint_limit:
-                return f"leg {i}: u_joint limit, |theta| = {np.max(np.abs(u[i])):.4f} rad > {d.u_joint_limit:.4f} rad"
+            j = int(np.argmax(np.abs(u[i])))
+            if abs(u[i, j]) > d.u_joint_limit:
+                return WorkspaceError(i, "u_joint", float(u[i, j]), -d.u_joint_limit, d.u_joint_limit, unit="rad")
         sph = inverse_kinematics(d, pose, base_pose).spherical_joint_angles
         for i in range(6):
             if sph[i] > d.spherical_joint_limit:
-                return f"leg {i}: spherical_joint limit, {sph[i]:.4f} rad > {d.spherical_joint_limit:.4f} rad"
+                return WorkspaceError(i, "spherical_joint", float(sph[i]), 0.0, d.spherical_joint_limit, unit="rad")
         return None
 
     def initial_state(
@@ -431,6 +433,7 @@ def simulate(
     relative = pin.SE3(rotation_matrix(ref0.pose[0, 3:]), ref0.pose[0, :3].copy())  # clamped pose in {B}
     q = v = None
     pending = [np.zeros(6)] * delay_samples
+    stop_error: Exception | None = None
     W = 0.0
     last = n
     for k in range(n + 1):
@@ -463,6 +466,9 @@ def simulate(
         rec["base_pose"][k], rec["base_twist"][k], rec["base_acc"][k] = bs.pose[0], bs.twist[0], bs.acceleration[0]
         rec["u"][k] = u
         controlled[k] = not clamped
+        if not np.all(np.isfinite(u)):
+            res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
+            raise SimulationError(f"the controller returned non-finite servo moments at t = {t:.6f} s: {u}", res)
         if clamped:
             rec["b"][k] = inverse_kinematics(plant.design, pose, bs.pose[0]).b
         else:
@@ -472,11 +478,12 @@ def simulate(
             if not controlled[:k].any():
                 W = 0.0  # the energy account starts when the dynamics do
             energy[k], work[k] = T + U, W
-            msg = plant.check_limits(q, pose, bs.pose[0])
-            if msg is None and closure[k] > plant.closure_tolerance:
-                msg = f"loop-closure error {closure[k]:.3e} m > {plant.closure_tolerance:.1e} m"
-            if msg is not None:
-                events.append(f"t = {t:.4f} s: {msg}")
+            limit = plant.check_limits(q, pose, bs.pose[0])
+            if limit is None and closure[k] > plant.closure_tolerance:
+                limit = SimulationError(f"loop-closure error {closure[k]:.3e} m > {plant.closure_tolerance:.1e} m")
+            if limit is not None:
+                events.append(f"t = {t:.4f} s: {limit}")
+                stop_error = limit
                 last = k
                 break
         if k == n:
@@ -496,11 +503,10 @@ def simulate(
         first = int(np.argmax(controlled))
         energy[:first] = energy[first]
     res = _result(rec, t_rec, closure, energy, work, controlled, events, last, plant, controller)
-    if events and on_limit == "raise":
-        err = WorkspaceError(None, "simulation", float("nan"), float("nan"), float("nan"))
-        err.args = (f"the run stopped: {events[-1]}",)
-        err.result = res  # type: ignore[attr-defined]
-        raise err
+    if stop_error is not None and on_limit == "raise":
+        stop_error.args = (f"the run stopped at t = {res.t[-1]:.4f} s: {stop_error}",)
+        stop_error.result = res  # type: ignore[attr-defined]
+        raise stop_error
     return res
 
 
