@@ -1,0 +1,272 @@
+"""The ``hexapod-pin`` command line: URDF, kinematics, workspace plots, the studies, the viewer and benchmarks.
+
+Every subcommand reads the reference design unless ``--design FILE.toml`` names another. Errors print one line
+(no traceback) and exit with status 2. ``main(argv)`` can be called from Python.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .design import HexapodDesign
+from .design_io import load_design
+from .errors import HexapodError
+
+PROG = "hexapod-pin"
+
+
+def _design(args: argparse.Namespace) -> HexapodDesign:
+    return load_design(args.design) if getattr(args, "design", None) else HexapodDesign.default()
+
+
+def _pose(values: Sequence[float], degrees: bool) -> np.ndarray:
+    p = np.array(values, dtype=float)
+    if degrees:
+        p[3:] = np.radians(p[3:])
+    return p
+
+
+def _fmt(a: np.ndarray) -> list:
+    return [float(f"{x:.10g}") for x in np.asarray(a, dtype=float).ravel()]
+
+
+def cmd_urdf(args: argparse.Namespace) -> int:
+    from .urdf import write_urdf
+
+    path = write_urdf(_design(args), args.output, moving_base=args.moving_base)
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_ik(args: argparse.Namespace) -> int:
+    from .kinematics import inverse_kinematics
+    from .workspace import workspace_margins
+
+    d = _design(args)
+    pose = _pose(args.pose, args.deg)
+    base = _pose(args.base_pose, args.deg) if args.base_pose else None
+    k = inverse_kinematics(d, pose, base)
+    rep = workspace_margins(d, pose, base)
+    out = {
+        "leg_lengths_m": _fmt(k.b),
+        "u_joint_angles_deg": _fmt(np.degrees(k.u_joint_angles)),
+        "spherical_joint_angles_deg": _fmt(np.degrees(k.spherical_joint_angles)),
+        "spindle_angles_rad": _fmt(k.spindle_angles),
+        "condition_number": float(rep.condition_number),
+        "inside_workspace": bool(rep.inside),
+        "limiting": f"{rep.limiting_names()} (leg {int(rep.limiting_leg)})",
+        "normalised_margin": float(rep.margin),
+    }
+    print(json.dumps(out, indent=2))
+    return 0 if rep.inside or not args.check else 1
+
+
+def cmd_fk(args: argparse.Namespace) -> int:
+    from .forward_kinematics import forward_kinematics
+
+    d = _design(args)
+    guess = _pose(args.guess, args.deg) if args.guess else d.home_pose
+    base = _pose(args.base_pose, args.deg) if args.base_pose else None
+    fk = forward_kinematics(d, np.array(args.b, dtype=float), guess, base, allow_mode_change=args.allow_mode_change)
+    pose = fk.pose.copy()
+    unit = "deg" if args.deg else "rad"
+    if args.deg:
+        pose[3:] = np.degrees(pose[3:])
+    print(
+        json.dumps(
+            {f"pose_m_{unit}": _fmt(pose), "iterations": int(fk.iterations), "residual_m": float(fk.residual)}, indent=2
+        )
+    )
+    return 0
+
+
+def cmd_workspace(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+
+    from .workspace import LIMITS, orientation_workspace, position_workspace
+
+    d = _design(args)
+    n = args.resolution
+    if args.kind == "position":
+        span = args.span
+        xs = np.linspace(-span, span, n)
+        z = d.home_pose[2] if args.z is None else args.z
+        m = position_workspace(d, xs, xs, z, np.radians(args.angles))
+        lim, inside, extent = m.limiting[:, :, 0], m.inside[:, :, 0], [-span, span, -span, span]
+        labels = ("x [m]", "y [m]", f"position workspace at z = {z:.3f} m, angles {args.angles} deg")
+    else:
+        span = math.radians(args.span_deg)
+        a = np.linspace(-span, span, n)
+        m = orientation_workspace(
+            d, a, a, math.radians(args.gamma), d.home_pose[:3] if args.z is None else [0, 0, args.z]
+        )
+        lim, inside = m.limiting[:, :, 0], m.inside[:, :, 0]
+        extent = [-args.span_deg, args.span_deg, -args.span_deg, args.span_deg]
+        labels = ("alpha [deg]", "beta [deg]", f"orientation workspace at gamma = {args.gamma} deg")
+    code = np.where(inside, lim, len(LIMITS))
+    cmap = ListedColormap(["#4c72b0", "#55a868", "#c44e52", "#8172b2", "#dddddd"])
+    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    im = ax.imshow(code.T, origin="lower", extent=extent, cmap=cmap, vmin=-0.5, vmax=len(LIMITS) + 0.5)
+    cb = fig.colorbar(im, ticks=range(len(LIMITS) + 1))
+    cb.ax.set_yticklabels([f"inside, limited by {x}" for x in LIMITS] + ["outside"])
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.set_title(labels[2], fontsize=9)
+    fig.tight_layout()
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.output, dpi=110)
+    plt.close(fig)
+    print(f"wrote {args.output} ({int(inside.sum())} of {inside.size} grid points inside)")
+    return 0
+
+
+def cmd_simulate(args: argparse.Namespace, rest: list[str]) -> int:
+    from .studies import main as studies_main
+
+    argv = [args.study, *rest]
+    if args.design:
+        argv += ["--design", str(args.design)]
+    return studies_main(argv)
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    try:
+        from .viewer import HexapodViewer
+    except ImportError as err:  # pragma: no cover - meshcat is a dependency
+        raise HexapodError(f"the viewer needs meshcat: {err}") from err
+    d = _design(args)
+    viewer = HexapodViewer(d)
+    print(f"meshcat viewer at {viewer.url}")
+    result = None
+    if args.result:
+        from .simulation import SimulationResult
+
+        result = SimulationResult.load(args.result)
+    pose = _pose(args.pose, args.deg) if args.pose else d.home_pose
+    viewer.show_pose(pose)
+    viewer.draw_tcp_frame(pose)
+    if args.html:
+        path = viewer.export_html(args.html, result=result)
+        print(f"wrote {path}")
+        viewer.close()
+        return 0
+    if result is not None:
+        viewer.animate(result)
+    if not args.no_wait:  # pragma: no cover - interactive
+        print("serving; press Ctrl-C to stop")
+        try:
+            import time
+
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    viewer.close()
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    import importlib.util
+
+    script = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_dynamics.py"
+    if not script.exists():
+        raise HexapodError(f"the benchmarks live in the source tree: {script} not found")
+    spec = importlib.util.spec_from_file_location("bench_dynamics", script)
+    module = importlib.util.module_from_spec(spec)
+    assert spec.loader is not None
+    spec.loader.exec_module(module)
+    argv = ["--out", str(args.out)]
+    if args.quick:
+        argv += ["--sizes", "1", "10", "--repeats", "2"]
+    module.main(argv)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=PROG, description="Kinematics, dynamics and control of Gough-Stewart platforms.")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def with_design(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+        p.add_argument("--design", type=Path, help="design file (TOML); default: the reference design")
+        return p
+
+    p = with_design(sub.add_parser("urdf", help="write the URDF of a design"))
+    p.add_argument("-o", "--output", type=Path, default=Path("hexapod.urdf"))
+    p.add_argument("--moving-base", action="store_true", help="a floating base joint")
+
+    for name, helptext in (("ik", "inverse kinematics of a pose"), ("fk", "forward kinematics of leg lengths")):
+        p = with_design(sub.add_parser(name, help=helptext))
+        if name == "ik":
+            p.add_argument("pose", type=float, nargs=6, help="x y z [m] alpha beta gamma [rad, or deg with --deg]")
+            p.add_argument("--check", action="store_true", help="exit 1 if the pose is outside the workspace")
+        else:
+            p.add_argument("b", type=float, nargs=6, help="leg lengths [m]")
+            p.add_argument("--guess", type=float, nargs=6, help="initial pose (default: home)")
+            p.add_argument("--allow-mode-change", action="store_true")
+        p.add_argument("--base-pose", type=float, nargs=6, help="pose of the base in {I}")
+        p.add_argument("--deg", action="store_true", help="angles in degrees")
+
+    p = with_design(sub.add_parser("workspace", help="plot a workspace map"))
+    p.add_argument("-o", "--output", type=Path, default=Path("workspace.png"))
+    p.add_argument("--kind", choices=["position", "orientation"], default="position")
+    p.add_argument("--z", type=float, help="height of the slice [m] (default: home)")
+    p.add_argument("--angles", type=float, nargs=3, default=[0.0, 0.0, 0.0], help="orientation [deg] (position map)")
+    p.add_argument("--gamma", type=float, default=0.0, help="gamma [deg] (orientation map)")
+    p.add_argument("--span", type=float, default=0.3, help="half width of the position map [m]")
+    p.add_argument("--span-deg", type=float, default=30.0, help="half width of the orientation map [deg]")
+    p.add_argument("--resolution", type=int, default=121)
+
+    p = with_design(sub.add_parser("simulate", help="run a study: isolation, tracking, ladder or rates"))
+    p.add_argument("study", choices=["isolation", "tracking", "ladder", "rates"])
+
+    p = with_design(sub.add_parser("view", help="serve the 3D viewer (or export it as HTML)"))
+    p.add_argument("--pose", type=float, nargs=6, help="platform pose to show")
+    p.add_argument("--deg", action="store_true")
+    p.add_argument("--result", type=Path, help="a data.npz of a study to animate")
+    p.add_argument("--html", type=Path, help="export a self-contained HTML page instead of serving")
+    p.add_argument("--no-wait", action="store_true", help="do not keep serving")
+
+    p = sub.add_parser("bench", help="run the benchmarks")
+    p.add_argument("--out", type=Path, default=Path("benchmarks/results"))
+    p.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run)")
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``hexapod-pin``; returns the exit status (0, 1 for a failed check, 2 for an error)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    try:
+        args, rest = parser.parse_known_args(argv)
+        if rest and args.command != "simulate":
+            parser.error(f"unrecognised arguments: {' '.join(rest)}")
+        if args.command == "simulate":
+            return cmd_simulate(args, rest)
+        return {
+            "urdf": cmd_urdf,
+            "ik": cmd_ik,
+            "fk": cmd_fk,
+            "workspace": cmd_workspace,
+            "view": cmd_view,
+            "bench": cmd_bench,
+        }[args.command](args)
+    except SystemExit as exc:  # argparse: usage errors already printed one line of usage and the message
+        return int(exc.code) if isinstance(exc.code, int) else 2
+    except (HexapodError, ValueError, OSError) as err:
+        print(f"{PROG}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
