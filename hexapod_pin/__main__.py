@@ -1,4 +1,9 @@
-"""``python -m hexapod_pin``: the package's main job (for now, a kinematic summary of the reference design)."""
+"""``python -m hexapod_pin``: the package's main job.
+
+A kinematic summary of the design at its home pose, then a short version of the paper's study 1 (base noise
+0-5 Hz about alpha and beta, legs clamped, then the stabilisation controller of eq. (7) with the reduced model
+and a one-sample delay) with its isolation in dB next to the paper's 42-59 dB.
+"""
 
 from __future__ import annotations
 
@@ -14,9 +19,14 @@ from .workspace import workspace_margins
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Print the leg lengths, the Jacobian's conditioning and an FK round trip at the home pose."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    design = load_design(argv[0]) if argv else HexapodDesign.default()
+    """Print the kinematic summary, then run the short study (``--duration`` seconds, 0 to skip)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m hexapod_pin", description=__doc__.splitlines()[0])
+    ap.add_argument("design", nargs="?", help="design file (TOML); default: the reference design")
+    ap.add_argument("--duration", type=float, default=4.0, help="simulated time of the study [s] (0: skip)")
+    args = ap.parse_args(list(sys.argv[1:] if argv is None else argv))
+    design = load_design(args.design) if args.design else HexapodDesign.default()
     home = design.home_pose
     legs = inverse_kinematics(design, home)
     J_p = platform_jacobian(design, home, legs=legs)
@@ -36,7 +46,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"smallest normalised workspace margin: {float(ws.margin):.3f} ({ws.limiting_names()})")
     err = float(np.max(np.abs(fk.pose - home)))
     print(f"forward kinematics from a perturbed guess: {int(fk.iterations)} Newton steps, pose error {err:.1e}")
+    if args.duration > 0:
+        _short_study(design, args.duration)
     return 0
+
+
+def _short_study(design: HexapodDesign, duration: float) -> None:
+    from .studies import PAPER, StudyConfig, run_study
+
+    config = StudyConfig(
+        study="isolation",
+        duration=duration,
+        clamp_until=duration / 3,
+        settle=min(0.5, duration / 12),
+        model="reduced",
+        delay_samples=1,
+    )
+    print(
+        f"study 1, short: {duration:g} s, legs clamped for {config.clamp_until:.2g} s, then eq. (7) with the reduced "
+        "model and a one-sample delay at 1 kHz ..."
+    )
+    _, metrics = run_study(config, design)
+    iso = metrics.get("isolation_dB", {})
+    lo, hi = PAPER["isolation_dB_alpha_beta"]
+    print(
+        f"isolation: alpha {iso.get('alpha', float('nan')):.1f} dB, beta {iso.get('beta', float('nan')):.1f} dB "
+        f"(paper: {lo:.0f}-{hi:.0f} dB); induced gamma {metrics['induced_rms']['gamma_deg']:.2e} deg RMS; "
+        f"{metrics['real_time_factor']:.2f} x real time"
+    )
 
 
 if __name__ == "__main__":

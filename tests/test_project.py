@@ -27,14 +27,15 @@ def test_readme_has_exactly_two_commands_and_ci_runs_the_second():
     assert commands[1] in ci, ".ci/run must run README's test command exactly"
 
 
-def test_main_job_prints_the_home_summary(capsys):
-    assert main([]) == 0
+def test_main_job_prints_the_home_summary_and_a_short_study(capsys):
+    assert main(["--duration", "0.9"]) == 0
     out = capsys.readouterr().out
     assert "leg lengths b [m]" in out and "cond(J_p)" in out and "pose error" in out
+    assert "isolation: alpha" in out and "paper: 42-59 dB" in out
 
 
 def test_main_job_reads_a_design_file(capsys):
-    assert main([str(ROOT / "urdf" / "reference_design.toml")]) == 0
+    assert main([str(ROOT / "urdf" / "reference_design.toml"), "--duration", "0"]) == 0
     assert "'reference'" in capsys.readouterr().out
 
 
