@@ -179,18 +179,14 @@ def cmd_view(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     import importlib.util
 
-    script = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_dynamics.py"
+    script = Path(__file__).resolve().parent.parent / "benchmarks" / "run_all.py"
     if not script.exists():
         raise HexapodError(f"the benchmarks live in the source tree: {script} not found")
-    spec = importlib.util.spec_from_file_location("bench_dynamics", script)
+    spec = importlib.util.spec_from_file_location("run_all", script)
     module = importlib.util.module_from_spec(spec)
     assert spec.loader is not None
     spec.loader.exec_module(module)
-    argv = ["--out", str(args.out)]
-    if args.quick:
-        argv += ["--sizes", "1", "10", "--repeats", "2"]
-    module.main(argv)
-    return 0
+    return module.main(["--out", str(args.out), *(["--quick"] if args.quick else [])])
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,65 @@
+"""Shared helpers of the benchmark scripts: timing medians, machine information, report writing."""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def median_time(f: Callable[[], object], repeats: int, warmup: int = 1) -> float:
+    """Median wall time of ``f()`` over ``repeats`` calls [s], after ``warmup`` calls."""
+    for _ in range(warmup):
+        f()
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t)
+    return float(np.median(times))
+
+
+def machine_info() -> dict:
+    """Machine, Python and package versions, recorded next to every figure."""
+    import pinocchio as pin
+    import scipy
+
+    import hexapod_pin
+
+    info = {
+        "machine": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": __import__("os").cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "pinocchio": pin.__version__,
+        "hexapod_pin": getattr(hexapod_pin, "__version__", "dev"),
+    }
+    try:
+        import mujoco
+
+        info["mujoco"] = mujoco.__version__
+    except ImportError:
+        info["mujoco"] = None
+    return info
+
+
+def write_report(out: Path, name: str, result: dict, table: str) -> None:
+    """Write ``<name>.json`` and ``<name>.md`` (the table and the machine line) into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    result = dict(result, info=machine_info())
+    (out / f"{name}.json").write_text(json.dumps(result, indent=2, default=float))
+    i = result["info"]
+    footer = (
+        f"\n{i['machine']} ({i['cpus']} CPUs), Python {i['python']}, numpy {i['numpy']}, "
+        f"pinocchio {i['pinocchio']}; medians of repeated runs, measured side by side in one process.\n"
+    )
+    (out / f"{name}.md").write_text(table + footer)
+    print(table + footer)

@@ -1,0 +1,99 @@
+"""Kinematics: batched inverse kinematics with the platform Jacobian, and forward kinematics (iterations, time).
+
+Run: ``python benchmarks/bench_kinematics.py [--sizes 1 100 10000] [--repeats 7] [--out DIR]``.
+Target (issue): batched IK + J_p at most 1 microsecond per pose at N = 10 000.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+from _common import RESULTS, median_time, write_report
+
+from hexapod_pin import HexapodDesign, forward_kinematics, inverse_kinematics
+
+TARGET_US_PER_POSE = 1.0
+
+
+def poses(design: HexapodDesign, n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return design.home_pose + rng.uniform(-1, 1, (n, 6)) * [0.05, 0.05, 0.05, 0.1, 0.1, 0.1]
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1, 100, 10000])
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    d = HexapodDesign.default()
+    rows = []
+    for n in args.sizes:
+        p = poses(d, n)
+
+        def ik_jp(p=p):
+            legs = inverse_kinematics(d, p)
+            return legs.b, legs.J_p
+
+        t_ik = median_time(ik_jp, args.repeats)
+        b = inverse_kinematics(d, p).b
+        fk = forward_kinematics(d, b, d.home_pose)
+        t_fk = median_time(lambda b=b: forward_kinematics(d, b, d.home_pose), args.repeats)
+        rows.append(
+            {
+                "N": n,
+                "ik_jp_us_per_pose": 1e6 * t_ik / n,
+                "fk_from_home_us_per_pose": 1e6 * t_fk / n,
+                "fk_iterations_median": float(np.median(fk.iterations)),
+                "fk_iterations_max": int(np.max(fk.iterations)),
+            }
+        )
+    # Warm start along a 1 kHz trajectory: one pose at a time, from the previous solution.
+    t = np.arange(0.0, 0.5, 1e-3)
+    traj = d.home_pose + np.outer(np.sin(2 * np.pi * 2 * t), [0.05, 0.03, 0.01, 0.03, -0.02, 0.05])
+    bt = inverse_kinematics(d, traj).b
+    iters = []
+
+    def warm():
+        guess = traj[0]
+        iters.clear()
+        for k in range(len(t)):
+            r = forward_kinematics(d, bt[k], guess)
+            guess = r.pose
+            iters.append(int(r.iterations))
+
+    t_warm = median_time(warm, max(1, args.repeats // 2))
+    warm_row = {
+        "samples": len(t),
+        "us_per_sample": 1e6 * t_warm / len(t),
+        "iterations_median": float(np.median(iters)),
+        "iterations_max": max(iters),
+    }
+    big = next(r for r in rows if r["N"] == max(args.sizes))
+    lines = [
+        "| N | IK + J_p [us/pose] | FK from home [us/pose] | FK iterations (median / max) |",
+        "| ---: | ---: | ---: | ---: |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['N']} | {r['ik_jp_us_per_pose']:.2f} | {r['fk_from_home_us_per_pose']:.2f} "
+            f"| {r['fk_iterations_median']:.0f} / {r['fk_iterations_max']} |"
+        )
+    lines.append(
+        f"\nWarm-started FK along a 1 kHz trajectory: {warm_row['us_per_sample']:.0f} us per sample, "
+        f"{warm_row['iterations_median']:.0f} iterations (max {warm_row['iterations_max']})."
+    )
+    verdict = "met" if big["ik_jp_us_per_pose"] <= TARGET_US_PER_POSE else "missed"
+    lines.append(
+        f"Target IK + J_p <= {TARGET_US_PER_POSE} us/pose at N = {big['N']}: {verdict} "
+        f"({big['ik_jp_us_per_pose']:.2f} us/pose, {big['ik_jp_us_per_pose'] / TARGET_US_PER_POSE:.2f} x the target)."
+    )
+    result = {"rows": rows, "warm_start": warm_row, "target_us_per_pose": TARGET_US_PER_POSE, "verdict": verdict}
+    write_report(args.out, "kinematics", result, "\n".join(lines))
+    return result
+
+
+if __name__ == "__main__":
+    main()
