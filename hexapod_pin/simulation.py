@@ -159,10 +159,6 @@ class SimulationResult:
         return out
 
 
-def _batch1(x: np.ndarray) -> np.ndarray:
-    return np.asarray(x, dtype=float).reshape(-1)
-
-
 class Plant:
     """The simulated hexapod.
 
