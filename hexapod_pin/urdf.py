@@ -153,12 +153,19 @@ def _sphere(radius: float) -> str:
 MATERIALS = {
     "base_grey": "0.55 0.57 0.6 1",
     "platform_blue": "0.2 0.4 0.75 1",
-    "payload_orange": "0.9 0.55 0.15 1",
+    "payload_orange": "0.9 0.55 0.15 0.55",
     "motor_black": "0.12 0.12 0.14 1",
     "spindle_steel": "0.75 0.75 0.78 1",
     "cylinder_silver": "0.85 0.86 0.88 1",
     "joint_red": "0.8 0.2 0.2 1",
 }
+
+
+def _equivalent_box(body: RigidBody) -> np.ndarray:
+    """Edge lengths [m] of the solid box with the body's mass and the diagonal of its inertia (visual only)."""
+    ixx, iyy, izz = np.diag(body.inertia)
+    sq = 6.0 / body.mass * np.array([iyy + izz - ixx, ixx + izz - iyy, ixx + iyy - izz])
+    return np.sqrt(np.maximum(sq, 1e-6))
 
 
 def urdf_string(design: HexapodDesign, *, moving_base: bool = False, robot_name: str = "hexapod") -> str:
@@ -253,11 +260,10 @@ def urdf_string(design: HexapodDesign, *, moving_base: bool = False, robot_name:
     if design.payload is None:
         lines += _link("payload")
     else:
-        box = np.cbrt(design.payload.mass / 500.0)  # a box of 500 kg/m^3 (an instrument housing), visual only
         lines += _link(
             "payload",
             design.payload,
-            [_visual(f'<box size="{_v((box, box, box))}"/>', "payload_orange", design.payload.com)],
+            [_visual(f'<box size="{_v(_equivalent_box(design.payload))}"/>', "payload_orange", design.payload.com)],
         )
     for i in range(6):
         lines += _joint(f"leg{i}_anchor_joint", "fixed", "platform", f"leg{i}_anchor", design.platform_anchors[i])

@@ -3,7 +3,7 @@
 <robot name="hexapod">
   <material name="base_grey"><color rgba="0.55 0.57 0.6 1"/></material>
   <material name="platform_blue"><color rgba="0.2 0.4 0.75 1"/></material>
-  <material name="payload_orange"><color rgba="0.9 0.55 0.15 1"/></material>
+  <material name="payload_orange"><color rgba="0.9 0.55 0.15 0.55"/></material>
   <material name="motor_black"><color rgba="0.12 0.12 0.14 1"/></material>
   <material name="spindle_steel"><color rgba="0.75 0.75 0.78 1"/></material>
   <material name="cylinder_silver"><color rgba="0.85 0.86 0.88 1"/></material>
@@ -556,7 +556,7 @@
     </inertial>
     <visual>
       <origin xyz="0.03 -0.02 0.2" rpy="0.0 0.0 0.0"/>
-      <geometry><box size="0.36840314986403866 0.36840314986403866 0.36840314986403866"/></geometry>
+      <geometry><box size="0.3 0.3 0.4"/></geometry>
       <material name="payload_orange"/>
     </visual>
   </link>
