@@ -305,14 +305,13 @@ class Plant:
         """One integration step from ``t``; returns the new ``q``, ``v`` and the work done over the step [J]."""
         dt = self.dt
         q, v = q.copy(), v.copy()
-        if self.integrator == "euler":
+        if self.integrator == "euler":  # one evaluation per step; the work is first order like the scheme
             ab = self._set_base(q, v, base, t)
             a, p0 = self.acceleration(q, v, servo_moments, ab)
             v_new = v + dt * a
             q_new = pin.integrate(self.model.model, q, v_new * dt)
-            ab1 = self._set_base(q_new, v_new, base, t + dt)
-            _, p1 = self.acceleration(q_new, v_new, servo_moments, ab1)
-            return q_new, v_new, 0.5 * dt * (p0 + p1)
+            self._set_base(q_new, v_new, base, t + dt)
+            return q_new, v_new, dt * p0
         ks_q, ks_v, ps = [], [], []
         for c in (0.0, 0.5, 0.5, 1.0):
             if not ks_q:
