@@ -88,11 +88,8 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
 
 def cmd_workspace(args: argparse.Namespace) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
+    from matplotlib.figure import Figure  # no pyplot: no backend switch, safe inside notebooks
 
     from .workspace import LIMITS, orientation_workspace, position_workspace
 
@@ -116,7 +113,8 @@ def cmd_workspace(args: argparse.Namespace) -> int:
         labels = ("alpha [deg]", "beta [deg]", f"orientation workspace at gamma = {args.gamma} deg")
     code = np.where(inside, lim, len(LIMITS))
     cmap = ListedColormap(["#4c72b0", "#55a868", "#c44e52", "#8172b2", "#dddddd"])
-    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    fig = Figure(figsize=(6.5, 5.5))
+    ax = fig.subplots()
     im = ax.imshow(code.T, origin="lower", extent=extent, cmap=cmap, vmin=-0.5, vmax=len(LIMITS) + 0.5)
     cb = fig.colorbar(im, ticks=range(len(LIMITS) + 1))
     cb.ax.set_yticklabels([f"inside, limited by {x}" for x in LIMITS] + ["outside"])
@@ -126,7 +124,6 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     fig.tight_layout()
     args.output.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.output, dpi=110)
-    plt.close(fig)
     print(f"wrote {args.output} ({int(inside.sum())} of {inside.size} grid points inside)")
     return 0
 

@@ -103,13 +103,11 @@ def transmissibility(
 
 
 def plot(result: dict, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: no backend switch, safe inside notebooks
 
     f = result["frequencies"]
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), sharex=True)
+    fig = Figure(figsize=(12, 6.5))
+    axes = fig.subplots(2, 3, sharex=True)
     for ax, name in zip(axes.ravel(), DOF_NAMES, strict=True):
         for key, style in (("clamped", "k--"), ("controlled", "-")):
             if name in result[key]:
@@ -119,11 +117,13 @@ def plot(result: dict, path: Path) -> Path:
         ax.set_ylabel("|T| [dB]")
     for ax in axes[-1]:
         ax.set_xlabel("frequency [Hz]")
-    axes[0, 0].legend()
+    for ax in axes.ravel():  # the legend on the first panel that has curves (only measured DOFs have them)
+        if ax.lines:
+            ax.legend()
+            break
     fig.suptitle("Transmissibility base -> platform per DOF (controlled: reduced model, one-sample delay, 1 kHz)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 

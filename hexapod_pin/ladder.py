@@ -268,12 +268,10 @@ def run_rate_sweep(
 
 
 def _plot_rates(rows: dict, path: Path) -> None:
-    import matplotlib
+    from matplotlib.figure import Figure  # no pyplot: no backend switch, safe inside notebooks
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
     groups: dict[str, list[tuple[float, float, float]]] = {}
     for name, m in rows.items():
         label, rate = name.split(" @ ")
@@ -294,4 +292,3 @@ def _plot_rates(rows: dict, path: Path) -> None:
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)

@@ -197,15 +197,13 @@ def write_outputs(result: SimulationResult, metrics: dict, out: Path, title: str
 
 def plot_result(result: SimulationResult, out: Path, title: str) -> list[Path]:
     """Deviation of each DOF over time (mm, deg), the servo moments and, for tracking, the x-y path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: no backend switch, safe inside notebooks
 
     dev = result.deviation()
     scale = np.array([1e3, 1e3, 1e3, 180 / math.pi, 180 / math.pi, 180 / math.pi])
     labels = ["x [mm]", "y [mm]", "z [mm]", "alpha [deg]", "beta [deg]", "gamma [deg]"]
-    fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    fig = Figure(figsize=(11, 8))
+    axes = fig.subplots(3, 2, sharex=True)
     for j, ax in enumerate(axes.T.ravel()):
         ax.plot(result.t, dev[:, j] * scale[j], lw=0.7)
         ax.set_ylabel(labels[j])
@@ -218,10 +216,10 @@ def plot_result(result: SimulationResult, out: Path, title: str) -> list[Path]:
     fig.tight_layout()
     files = [out / "deviation.png"]
     fig.savefig(files[0], dpi=110)
-    plt.close(fig)
 
     on = result.controlled
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig = Figure(figsize=(8, 4))
+    ax = fig.subplots()
     ax.plot(result.t[on], result.servo_moments[on], lw=0.6)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("servo moment [N m]")
@@ -230,11 +228,11 @@ def plot_result(result: SimulationResult, out: Path, title: str) -> list[Path]:
     fig.tight_layout()
     files.append(out / "servo_moments.png")
     fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
 
     if not (result.controlled.all() and np.ptp(result.reference[:, 0]) > 1e-3):
         return files
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig = Figure(figsize=(11, 4.5))
+    a1, a2 = fig.subplots(1, 2)
     a1.plot(result.reference[:, 0] * 1e3, result.reference[:, 1] * 1e3, "k--", lw=0.8, label="reference")
     a1.plot(result.pose[:, 0] * 1e3, result.pose[:, 1] * 1e3, lw=0.8, label="TCP")
     a1.set_aspect("equal")
@@ -249,7 +247,6 @@ def plot_result(result: SimulationResult, out: Path, title: str) -> list[Path]:
     fig.tight_layout()
     files.append(out / "path.png")
     fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
     return files
 
 
