@@ -33,7 +33,9 @@ from .model import HexapodModel, TreeState, _batch
 from .singularity import PARALLEL_SINGULAR_COND
 from .workspace import check_pose
 
-_MODELS: dict[int, HexapodModel] = {}
+#: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
+_MODELS: list[HexapodModel] = []
+_MODELS_KEPT = 4
 
 
 @dataclass(frozen=True)
@@ -62,10 +64,12 @@ class DynamicsResult:
 def _as_model(model: HexapodModel | HexapodDesign) -> HexapodModel:
     if isinstance(model, HexapodModel):
         return model
-    key = id(model)
-    if key not in _MODELS or _MODELS[key].design is not model:
-        _MODELS[key] = HexapodModel(model)
-    return _MODELS[key]
+    for hm in _MODELS:
+        if hm.design is model:
+            return hm
+    _MODELS.append(HexapodModel(model))
+    del _MODELS[:-_MODELS_KEPT]
+    return _MODELS[-1]
 
 
 def _terms(model: HexapodModel, st: TreeState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
