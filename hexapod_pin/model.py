@@ -234,9 +234,11 @@ class HexapodModel:
             self._known_slice, self._free_slice = slice(0, 6), slice(6, self.nv)
         else:
             self._known_slice, self._free_slice = slice(0, 0), slice(0, self.nv)
-        nf = self.nv - (6 if moving_base else 0)
-        self._kkt = np.zeros((nf + 18, nf + 18))
-        self._kkt_rhs = np.zeros(nf + 18)
+        rows = 18 + (6 if moving_base else 0)
+        self._kkt_jacobian = np.zeros((rows, self.nv))
+        self._kkt_drift = np.zeros(rows)
+        if moving_base:
+            self._kkt_jacobian[18:, :6] = np.eye(6)
         # The closure points sit at the stroke joints' origins (tips) and at o_i on the platform joint (anchors).
         self._stroke_joints = [int(j) for j in self.leg_joints[:, 2]]
         self._platform_joint = jp
@@ -424,8 +426,10 @@ class HexapodModel:
         """Tree accelerations ``a`` ``(nv,)``, closure forces ``(18,)`` [N] and base forces for one state, exactly.
 
         Solves ``M_t a + h = tau + K^T lambda``, ``K a = -gamma - Kd K v - Kp e`` (Baumgarte gains
-        ``(Kp, Kd)`` [1/s^2, 1/s] on the closure error ``e`` in {I}) by a dense KKT solve. With a moving base the
-        base acceleration is prescribed: the base rows are known, not solved for (the partitioned solve).
+        ``(Kp, Kd)`` [1/s^2, 1/s] on the closure error ``e`` in {I}) with Pinocchio's KKT solver
+        (``pin.forwardDynamics`` with the constraint Jacobian and drift). With a moving base the base acceleration is
+        prescribed exactly by six more constraint rows ``a_base = base_acceleration``; their multipliers are the
+        generalised force that drives the base.
         ``lambda`` is the force the cylinder tip receives from the platform, in {I}. The third output is the
         generalised force ``(6,)`` that drives the prescribed base (empty for a fixed base): the base's power is
         its dot product with the base velocity.
@@ -436,29 +440,51 @@ class HexapodModel:
         """
         m, d = self.model, self.data
         nv = self.nv
+        ab = np.zeros(6) if base_acceleration is None else np.asarray(base_acceleration, dtype=float)
+        if self.spindle == "mimic":  # Pinocchio's KKT solver rejects mimic joints: the dense partitioned solve
+            return self._partitioned_dynamics(q, v, tau, ab, baumgarte)
+        pin.computeAllTerms(m, d, q, v)  # crba, the bias forces, the joint Jacobians (used below and by the KKT)
+        K = self._closure_jacobian()
+        pin.forwardKinematics(m, d, q, v, np.zeros(nv))  # the closure points' acceleration at a = 0: the drift
+        gamma = self._closure_drift(K, v, baumgarte)
+        J, drift = self._kkt_jacobian, self._kkt_drift
+        J[:18] = K
+        drift[:18] = gamma
+        if self.moving_base:  # the prescribed base: six more rows, a_base = base_acceleration
+            drift[18:] = -ab
+        a = pin.forwardDynamics(m, d, tau, J, drift).copy()  # J a = -drift, M a + h = tau + J^T lambda
+        lam_all = d.lambda_c
+        return a, lam_all[:18].copy(), lam_all[18:].copy()
+
+    def _closure_drift(self, K: np.ndarray, v: np.ndarray, baumgarte: tuple[float, float]) -> np.ndarray:
+        """``gamma + Kd K v + Kp e`` after a forward kinematics at zero acceleration."""
+        gamma = self._closure_acceleration()
+        kp, kd = baumgarte
+        if kp or kd:
+            gamma = gamma + kd * (K @ v) + kp * self._closure_vector()
+        return gamma
+
+    def _partitioned_dynamics(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, ab: np.ndarray, baumgarte: tuple[float, float]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The same KKT system solved densely with the base rows moved to the right-hand side (any spindle model)."""
+        m, d = self.model, self.data
+        nv = self.nv
         M_t = pin.crba(m, d, q)
         h = pin.rnea(m, d, q, v, np.zeros(nv))
         pin.computeJointJacobians(m, d, q)
         K = self._closure_jacobian()
         pin.forwardKinematics(m, d, q, v, np.zeros(nv))
-        gamma = self._closure_acceleration()
-        kp, kd = baumgarte
-        if kp or kd:
-            gamma = gamma + kd * (K @ v) + kp * self._closure_vector()
-        if self.moving_base:
-            ab = np.zeros(6) if base_acceleration is None else np.asarray(base_acceleration, dtype=float)
-        else:
-            ab = np.zeros(0)
+        gamma = self._closure_drift(K, v, baumgarte)
+        ab = ab if self.moving_base else np.zeros(0)
         kn, fr = self._known_slice, self._free_slice  # the base's velocities come first in the tree
         nf = self.nv - (6 if self.moving_base else 0)
         K_f = K[:, fr]
-        kkt = self._kkt
+        kkt = np.zeros((nf + 18, nf + 18))
         kkt[:nf, :nf] = M_t[fr, fr]
         kkt[:nf, nf:] = -K_f.T
         kkt[nf:, :nf] = K_f
-        rhs = self._kkt_rhs
-        rhs[:nf] = tau[fr] - h[fr] - M_t[fr, kn] @ ab
-        rhs[nf:] = -gamma - K[:, kn] @ ab
+        rhs = np.concatenate([tau[fr] - h[fr] - M_t[fr, kn] @ ab, -gamma - K[:, kn] @ ab])
         sol = np.linalg.solve(kkt, rhs)
         a = np.empty(nv)
         a[fr] = sol[:nf]

@@ -40,3 +40,23 @@ def test_kinematic_tree_state_equals_the_constraint_solution(design, spindle, mo
 def test_unknown_method_is_refused(design):
     with pytest.raises(InputError, match="method"):
         HexapodModel(design).tree_state(design.home_pose, np.zeros(6), np.zeros(6), method="bogus")
+
+
+@pytest.mark.parametrize("spindle", ["helical", "armature"])
+@pytest.mark.parametrize("moving_base", [False, True])
+def test_pinocchio_kkt_equals_the_dense_partitioned_solve(design, spindle, moving_base):
+    """constrained_dynamics (pin.forwardDynamics with the base rows as constraints) against the dense solve."""
+    rng = np.random.default_rng(52)
+    model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
+    base = {"base_pose": [0.01, -0.02, 0.0, 0.03, -0.02, 0.01], "base_twist": rng.normal(size=6)} if moving_base else {}
+    st = model.tree_state(design.home_pose + 0.01, rng.normal(size=6), rng.normal(size=6), **base)
+    q, v = st.q[0], st.v[0]
+    tau = model.servo_torque(rng.normal(size=6))[0]
+    ab = rng.normal(size=6) if moving_base else None
+    gains = (1e4, 200.0)
+    a1, lam1, tb1 = model.constrained_dynamics(q, v, tau, ab, gains)
+    a2, lam2, tb2 = model._partitioned_dynamics(q, v, tau, np.zeros(6) if ab is None else ab, gains)
+    for x, y in ((a1, a2), (lam1, lam2), (tb1, tb2)):
+        assert x.shape == y.shape
+        if y.size:  # a fixed base has no base force
+            assert np.max(np.abs(x - y)) <= REL_TOL * max(1.0, float(np.max(np.abs(y))))
