@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
-import time
+import sys
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
-import hexapod_pin
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import RESULTS, median_time, write_report
+
 from hexapod_pin import HexapodDesign, HexapodModel, newton_euler
 from hexapod_pin import dynamics as pin_dynamics
 
@@ -34,21 +34,11 @@ def random_states(design: HexapodDesign, n: int, seed: int) -> tuple[np.ndarray,
     return pose, V, A, base, Vb, Ab
 
 
-def median_time(f, repeats: int) -> float:
-    f()  # warm up
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times))
-
-
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 100, 10000])
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results")
+    ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
     design = HexapodDesign.default()
     models = {s: HexapodModel(design, spindle=s) for s in ("mimic", "helical", "armature")}
@@ -76,18 +66,7 @@ def main(argv: list[str] | None = None) -> dict:
                     "relative_error": err,
                 }
             )
-    info = {
-        "machine": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "pinocchio": pin.__version__,
-        "hexapod_pin": hexapod_pin.__version__ if hasattr(hexapod_pin, "__version__") else "dev",
-        "repeats": args.repeats,
-    }
-    result = {"info": info, "rows": rows}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "dynamics.json").write_text(json.dumps(result, indent=2))
+    result = {"rows": rows, "repeats": args.repeats}
     lines = [
         "| N | Pinocchio model | Pinocchio [us/sample] | Newton-Euler [us/sample] | NE / Pinocchio "
         "| max rel. error vs NE |",
@@ -98,14 +77,8 @@ def main(argv: list[str] | None = None) -> dict:
             f"| {r['N']} | {r['model']} | {r['pinocchio_us_per_sample']:.1f} | {r['newton_euler_us_per_sample']:.1f} "
             f"| {r['speedup_pinocchio_over_ne']:.2f} | {r['max_relative_error']:.1e} |"
         )
-    lines.append("")
-    lines.append(
-        f"{info['machine']}, Python {info['python']}, numpy {info['numpy']}, pinocchio {info['pinocchio']}; "
-        f"medians of {args.repeats} repeats."
-    )
-    text = "\n".join(lines) + "\n"
-    (args.out / "dynamics.md").write_text(text)
-    print(text)
+    write_report(args.out, "dynamics", result, "\n".join(lines))
+    result["info"] = json.loads((args.out / "dynamics.json").read_text())["info"]
     return result
 
 

@@ -38,3 +38,19 @@ def as_scalar(x: object, name: str) -> float:
 
 def _fmt(tail: tuple[int, ...]) -> str:
     return ", ".join(str(t) for t in tail)
+
+
+def as_positive(x: object, name: str) -> float:
+    """``x`` as a finite float > 0, else :class:`InputError`."""
+    v = as_scalar(x, name)
+    if v <= 0.0:
+        raise InputError(f"{name}: must be > 0, got {v}")
+    return v
+
+
+def as_non_negative(x: object, name: str) -> float:
+    """``x`` as a finite float >= 0, else :class:`InputError`."""
+    v = as_scalar(x, name)
+    if v < 0.0:
+        raise InputError(f"{name}: must be >= 0, got {v}")
+    return v

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import as_array, as_scalar
+from ._checks import as_array, as_non_negative, as_positive, as_scalar
 from .errors import InputError
 from .reference_design import BASE_PLATE_RADIUS
 from .rotations import angular_velocity_matrix, angular_velocity_matrix_dot
@@ -175,20 +175,6 @@ def _pose6(x: object, name: str) -> np.ndarray:
     return _frozen(a)
 
 
-def _non_negative(x: object, name: str) -> float:
-    v = as_scalar(x, name)
-    if v < 0.0:
-        raise InputError(f"{name}: must be >= 0, got {v}")
-    return v
-
-
-def _positive(x: object, name: str) -> float:
-    v = as_scalar(x, name)
-    if v <= 0.0:
-        raise InputError(f"{name}: must be > 0, got {v}")
-    return v
-
-
 def _dof_index(x: object, name: str) -> int:
     """An integer pose index 0..5 (``bool`` and non-integral numbers are refused)."""
     if isinstance(x, (bool, np.bool_)):
@@ -249,8 +235,8 @@ class Sinusoid(Motion):
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _pose6(self.center, "center"))
         object.__setattr__(self, "dof", _dof_index(self.dof, "dof"))
-        object.__setattr__(self, "amplitude", _non_negative(self.amplitude, "amplitude"))
-        object.__setattr__(self, "frequency", _non_negative(self.frequency, "frequency"))
+        object.__setattr__(self, "amplitude", as_non_negative(self.amplitude, "amplitude"))
+        object.__setattr__(self, "frequency", as_non_negative(self.frequency, "frequency"))
         object.__setattr__(self, "phase", as_scalar(self.phase, "phase"))
 
     def pose_derivatives(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -314,7 +300,7 @@ class Circle(Motion):
     ramp_time: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _non_negative(self.radius, "radius"))
+        object.__setattr__(self, "radius", as_non_negative(self.radius, "radius"))
         object.__setattr__(self, "angular_frequency", as_scalar(self.angular_frequency, "angular_frequency"))
         object.__setattr__(self, "height", as_scalar(self.height, "height"))
         c = as_array(self.center_xy, "center_xy", (2,))
@@ -325,7 +311,7 @@ class Circle(Motion):
             raise InputError(f"orientation: expected shape (3,), got {o.shape}")
         object.__setattr__(self, "center_xy", _frozen(c))
         object.__setattr__(self, "orientation", _frozen(o))
-        object.__setattr__(self, "ramp_time", _non_negative(self.ramp_time, "ramp_time"))
+        object.__setattr__(self, "ramp_time", as_non_negative(self.ramp_time, "ramp_time"))
 
     def pose_derivatives(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r, w = self.radius, self.angular_frequency
@@ -459,7 +445,7 @@ class BandLimitedNoise(Motion):
         if np.any(amp < 0.0):
             raise InputError(f"amplitude: must be >= 0, got {amp}")
         set_(self, "amplitude", _frozen(amp))
-        duration = _positive(self.duration, "duration")
+        duration = as_positive(self.duration, "duration")
         set_(self, "duration", duration)
         if isinstance(self.seed, (bool, np.bool_)):
             raise InputError(f"seed: expected a non-negative integer, got {self.seed!r}")
@@ -470,8 +456,8 @@ class BandLimitedNoise(Motion):
         if seed < 0:
             raise InputError(f"seed: expected a non-negative integer, got {seed}")
         set_(self, "seed", int(seed))
-        f_max = _positive(self.f_max, "f_max")
-        f_min = 1.0 / duration if self.f_min is None else _non_negative(self.f_min, "f_min")
+        f_max = as_positive(self.f_max, "f_max")
+        f_min = 1.0 / duration if self.f_min is None else as_non_negative(self.f_min, "f_min")
         if f_min > f_max:
             raise InputError(f"f_min = {f_min} Hz is above f_max = {f_max} Hz")
         set_(self, "f_max", f_max)
@@ -525,7 +511,7 @@ def tilt_for_border_displacement(displacement: object, radius: object = BASE_PLA
     Raises:
         InputError: non-finite values, ``radius <= 0`` or ``|displacement| > radius``.
     """
-    r = _positive(radius, "radius")
+    r = as_positive(radius, "radius")
     d = as_array(displacement, "displacement", ())
     if np.any(np.abs(d) > r):
         raise InputError(f"displacement: |displacement| must be <= radius = {r} m, got {d}")

@@ -38,7 +38,7 @@ from meshcat.animation import Animation
 from meshcat.commands import SetAnimation
 from pinocchio.visualize import MeshcatVisualizer
 
-from ._checks import as_array, as_scalar
+from ._checks import as_array, as_positive
 from .design import HexapodDesign
 from .errors import InputError
 from .model import HexapodModel
@@ -78,13 +78,6 @@ def _pose(pose: object, name: str) -> np.ndarray:
     if p.shape != (6,):
         raise InputError(f"{name}: expected one pose of shape (6,), got {p.shape}")
     return p
-
-
-def _positive(x: object, name: str) -> float:
-    v = as_scalar(x, name)
-    if v <= 0.0:
-        raise InputError(f"{name}: expected a positive number, got {v}")
-    return v
 
 
 def _command_script(command: dict[str, Any]) -> str:
@@ -194,14 +187,14 @@ class HexapodViewer:
         cam = self.viewer["/Cameras/default/rotated/<object>"]
         cam.set_property("position", [float(x), float(z), float(-y)])  # three.js camera frame: y up
         if zoom is not None:
-            cam.set_property("zoom", _positive(zoom, "zoom"))
+            cam.set_property("zoom", as_positive(zoom, "zoom"))
 
     def draw_tcp_frame(self, pose: object | None = None, length: float = 0.1) -> None:
         """A triad (x red, y green, z blue) of ``length`` [m] at the TCP of ``pose`` (default: the pose shown).
 
         It follows the platform in :meth:`show_pose` and :meth:`animate`.
         """
-        length = _positive(length, "length")
+        length = as_positive(length, "length")
         T = pose_matrix(self.pose if pose is None else pose)
         node = self.viewer[f"{OVERLAY_NODE}/tcp_frame"]
         node.set_object(mg.triad(length))
@@ -252,8 +245,8 @@ class HexapodViewer:
         the current simulated time (frames are dropped if the scene cannot keep up with ``frame_rate``). With
         ``path``, the reference path of the TCP and the base's trace are drawn first.
         """
-        speed = _positive(speed, "speed")
-        frame_rate = _positive(frame_rate, "frame_rate")
+        speed = as_positive(speed, "speed")
+        frame_rate = as_positive(frame_rate, "frame_rate")
         t, pose, base, ref = _result_arrays(result)
         if path:
             self._draw_result_paths(ref, base)
@@ -271,7 +264,7 @@ class HexapodViewer:
 
     def animation(self, result: Any, frame_rate: float = 30.0) -> Animation:
         """A meshcat ``Animation`` of ``result``: keyframes at ``frame_rate`` [1/s] on the result's time base."""
-        frame_rate = _positive(frame_rate, "frame_rate")
+        frame_rate = as_positive(frame_rate, "frame_rate")
         t, pose, base, _ = _result_arrays(result)
         n = max(1, math.floor((t[-1] - t[0]) * frame_rate + 1e-9) + 1)
         taus = t[0] + np.arange(n) / frame_rate
