@@ -7,10 +7,11 @@
   quaternion, renormalised after each step) and ``"euler"``, semi-implicit Euler (``v`` first, then
   ``pin.integrate``). Baumgarte gains are checked against the step: ``sqrt(Kp) dt > 0.5`` is refused.
 - Servo moments act as ideal torque generators (the paper's assumption), optionally saturated.
-- Each step checks for non-finite values (raises), and each control sample checks the loop-closure error,
-  the stroke, U-joint and spherical-joint limits (an event naming the leg and the limit; by default it raises
-  :class:`~hexapod_pin.errors.WorkspaceError` with the partial result attached) and keeps an energy account:
-  kinetic + potential energy against the work of the servos and of the base.
+- Each step checks for non-finite values (raises) and the stroke and U-joint limits; each control sample also
+  checks the loop-closure error and the spherical-joint cone angles (which need the inverse kinematics). A limit
+  is an event naming the leg and the limit (by default :class:`~hexapod_pin.errors.WorkspaceError` with the
+  partial result attached). Each sample keeps an energy account: kinetic + potential energy against the work
+  of the servos and of the base.
 - The controller runs at its own rate; its output is held between samples (zero-order hold), optionally one
   sample late (a computation or measurement delay).
 """
@@ -336,18 +337,28 @@ class Plant:
         """The largest tip-anchor distance [m]."""
         return float(np.max(self.model.closure_error(q)))
 
-    def check_limits(self, q: np.ndarray, pose: np.ndarray, base_pose: np.ndarray) -> WorkspaceError | None:
-        """A :class:`WorkspaceError` naming the leg and the limit if the state is beyond one, else ``None``."""
+    def check_joint_limits(self, q: np.ndarray) -> WorkspaceError | None:
+        """The stroke and U-joint limits from the tree coordinates alone (cheap: run after every step)."""
         d = self.design
         b = self.leg_lengths(q)
+        u = q[self.model.leg_q[:, :2]]
+        if np.all((b >= d.leg_length_min) & (b <= d.leg_length_max)) and np.all(np.abs(u) <= d.u_joint_limit):
+            return None
         for i in range(6):
             if not d.leg_length_min <= b[i] <= d.leg_length_max:
                 return WorkspaceError(i, "stroke", float(b[i]), d.leg_length_min, d.leg_length_max, unit="m")
-        u = q[self.model.leg_q[:, :2]]
         for i in range(6):
             j = int(np.argmax(np.abs(u[i])))
             if abs(u[i, j]) > d.u_joint_limit:
                 return WorkspaceError(i, "u_joint", float(u[i, j]), -d.u_joint_limit, d.u_joint_limit, unit="rad")
+        return None  # pragma: no cover - one of the two loops returns
+
+    def check_limits(self, q: np.ndarray, pose: np.ndarray, base_pose: np.ndarray) -> WorkspaceError | None:
+        """A :class:`WorkspaceError` naming the leg and the limit if the state is beyond one, else ``None``."""
+        d = self.design
+        joint = self.check_joint_limits(q)
+        if joint is not None:
+            return joint
         sph = inverse_kinematics(d, pose, base_pose).spherical_joint_angles
         for i in range(6):
             if sph[i] > d.spherical_joint_limit:
@@ -487,9 +498,26 @@ def simulate(
             for j in range(n_sub):
                 q, v, dW = plant.step(q, v, t + j * plant.dt, u, base)
                 W += dW
+                t_step = t + (j + 1) * plant.dt
                 if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
                     res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
-                    raise SimulationError(f"non-finite state at t = {t + (j + 1) * plant.dt:.6f} s", res)
+                    raise SimulationError(f"non-finite state at t = {t_step:.6f} s", res)
+                limit = plant.check_joint_limits(q)  # every step; the closure and cone angles per sample
+                if limit is not None:  # record the violating state as a last, off-grid sample, then stop
+                    last = k + 1
+                    t_rec[last] = t_step
+                    bs2, rs2 = base.sample(t_step), reference.sample(t_step)
+                    pose2, twist2 = plant.platform_state(q, v)
+                    rec["pose"][last], rec["twist"][last], rec["reference"][last] = pose2, twist2, rs2.pose[0]
+                    rec["base_pose"][last], rec["base_twist"][last] = bs2.pose[0], bs2.twist[0]
+                    rec["base_acc"][last], rec["u"][last] = bs2.acceleration[0], u
+                    rec["b"][last], closure[last] = plant.leg_lengths(q), plant.closure_error(q)
+                    energy[last], work[last], controlled[last] = sum(plant.model.energy(q, v)), W, True
+                    events.append(f"t = {t_step:.4f} s: {limit}")
+                    stop_error = limit
+                    break
+            if stop_error is not None:
+                break
         if progress is not None and k % max(1, n // 100) == 0:
             progress(k / n)
     if not controlled.any():
