@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> dict:
         "",
         f"Target >= {TARGET_REAL_TIME_FACTOR:.0f} x real time: {verdict} ({worst:.2f} x, "
         f"{TARGET_REAL_TIME_FACTOR / worst:.0f} x short). Per 1 ms of simulated time: 4 RK4 steps of 4 tree-level "
-        "constrained dynamics (about 80 us each), one controller step and the per-sample checks.",
+        "constrained dynamics (about 70 us each), one controller step and the per-sample checks.",
     ]
     result = {"rows": rows, "target": TARGET_REAL_TIME_FACTOR, "verdict": verdict}
     write_report(args.out, "closed_loop", result, "\n".join(lines))

@@ -61,9 +61,9 @@ def main(argv: list[str] | None = None) -> dict:
         *(f"| {k} | {r['controller_us']:.1f} | {r['rnea_us']:.2f} | {r['ratio']:.0f} |" for k, r in rows.items()),
         "",
         f"Target eq. (7) full <= {TARGET_RATIO:.0f} x rnea: {verdict} ({full['ratio']:.0f} x, "
-        f"{full['ratio'] / TARGET_RATIO:.1f} x the target). The step is Python glue around 2 + 2 x 12 Pinocchio "
-        "calls (closure Jacobians and accelerations for the velocity map), one crba and two rnea; see the profile "
-        "in control.json.",
+        f"{full['ratio'] / TARGET_RATIO:.1f} x the target). The step is single-sample numpy glue (inverse "
+        "kinematics, the closed-form velocity map, free-flyer conversions, projections) around one crba and two "
+        "rnea; see the profile in control.json.",
     ]
     result = {"rows": rows, "target_ratio": TARGET_RATIO, "verdict": verdict, "profile": profile_text}
     write_report(args.out, "control", result, "\n".join(lines))
