@@ -7,8 +7,8 @@ Run: ``python benchmarks/bench_plant_mujoco.py [--dt 1e-3 2.5e-4] [--duration 3]
 (a) Step time, side by side in the same process: ``Plant(design, dt, integrator="euler").step(q, v, t, u, base)``
     (exact helical spindle model, fixed base at rest, Baumgarte-stabilised KKT solve) against ``mujoco.mj_step`` on
     :func:`hexapod_pin.mjcf.mujoco_model` with the same ``dt`` and MuJoCo's semi-implicit Euler. Two more rows
-    locate the cost: one ``HexapodModel.constrained_dynamics`` + ``pin.integrate`` (``Plant.step`` evaluates the
-    dynamics twice, the second time only for its work account), and ``pin.constraintDynamics`` + ``pin.integrate``
+    locate the cost: one ``HexapodModel.constrained_dynamics`` + ``pin.integrate`` (the core of ``Plant.step``),
+    and ``pin.constraintDynamics`` + ``pin.integrate``
     on the fixed-base helical model with the same Baumgarte gains (the same dynamics in one C++ call). Medians of
     interleaved repeats (each the mean over ``--steps`` consecutive steps holding the home statics), so that load
     changes on a busy machine hit all rows alike. A per-piece timing and a cProfile summary of ``Plant.step`` show
@@ -330,30 +330,30 @@ def breakdown(design: HexapodDesign, exc: Excitation, calls: int, repeats: int) 
     v = v + 1e-3  # a generic velocity
     tau = hm._servo_torque_1(exc.u0)
     zero = np.zeros(hm.nv)
-    pin.crba(m, d, q)
-    pin.computeJointJacobians(m, d, q)
-    K = hm._closure_jacobian()
+    pin.computeAllTerms(m, d, q, v)
+    J = hm._kkt_jacobian.copy()
+    J[:18] = hm._closure_jacobian()
     pin.forwardKinematics(m, d, q, v, zero)
-    nf = hm.nv - 6
-    kkt = np.zeros((nf + 18, nf + 18))
-    kkt[:nf, :nf] = pin.crba(m, d, q)[6:, 6:]
-    kkt[:nf, nf:] = -K[:, 6:].T
-    kkt[nf:, :nf] = K[:, 6:]
-    rhs = np.ones(nf + 18)
+    drift = np.concatenate([hm._closure_acceleration(), np.zeros(J.shape[0] - 18)])
+
+    def kkt():
+        pin.computeAllTerms(m, d, q, v)
+        return pin.forwardDynamics(m, d, tau, J, drift)
+
     pieces = {
         "crba": lambda: pin.crba(m, d, q),
         "rnea": lambda: pin.rnea(m, d, q, v, zero),
-        "computeJointJacobians": lambda: pin.computeJointJacobians(m, d, q),
+        "computeAllTerms": lambda: pin.computeAllTerms(m, d, q, v),
         "_closure_jacobian (12 getFrameJacobian)": hm._closure_jacobian,
         "forwardKinematics (q, v, 0)": lambda: pin.forwardKinematics(m, d, q, v, zero),
         "_closure_acceleration (12 getFrameClassicalAcceleration)": hm._closure_acceleration,
         "_closure_vector": hm._closure_vector,
-        "KKT solve (np.linalg.solve, 42 x 42)": lambda: np.linalg.solve(kkt, rhs),
+        "computeAllTerms + pin.forwardDynamics (KKT, 24 constraint rows)": kkt,
         "constrained_dynamics (all of the above + assembly)": lambda: hm.constrained_dynamics(
             q, v, tau, np.zeros(6), plant.baumgarte
         ),
         "pin.integrate": lambda: pin.integrate(m, q, v * 1e-3),
-        "Plant.step euler (2 x constrained_dynamics + integrate + base)": lambda: plant.step(q, v, 0.0, exc.u0, base),
+        "Plant.step euler (constrained_dynamics + integrate + base)": lambda: plant.step(q, v, 0.0, exc.u0, base),
     }
     plant.prepare_base(base, 1.0)
     out = {}
