@@ -1,7 +1,8 @@
 """Kinematics: batched inverse kinematics with the platform Jacobian, and forward kinematics (iterations, time).
 
 Run: ``python benchmarks/bench_kinematics.py [--sizes 1 100 10000] [--repeats 7] [--out DIR]``.
-Target (issue): batched IK + J_p at most 1 microsecond per pose at N = 10 000.
+Target (issue): batched IK + J_p at most 1 microsecond per pose at N = 10 000 (``leg_lengths_and_jacobian``; the
+full ``inverse_kinematics``, with every joint angle, is timed beside it).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from _common import RESULTS, median_time, write_report
 
-from hexapod_pin import HexapodDesign, forward_kinematics, inverse_kinematics
+from hexapod_pin import HexapodDesign, forward_kinematics, inverse_kinematics, leg_lengths_and_jacobian
 
 TARGET_US_PER_POSE = 1.0
 
@@ -33,11 +34,8 @@ def main(argv: list[str] | None = None) -> dict:
     for n in args.sizes:
         p = poses(d, n)
 
-        def ik_jp(p=p):
-            legs = inverse_kinematics(d, p)
-            return legs.b, legs.J_p
-
-        t_ik = median_time(ik_jp, args.repeats)
+        t_ik = median_time(lambda p=p: leg_lengths_and_jacobian(d, p), args.repeats)
+        t_full = median_time(lambda p=p: inverse_kinematics(d, p).J_p, args.repeats)
         b = inverse_kinematics(d, p).b
         fk = forward_kinematics(d, b, d.home_pose)
         t_fk = median_time(lambda b=b: forward_kinematics(d, b, d.home_pose), args.repeats)
@@ -45,6 +43,7 @@ def main(argv: list[str] | None = None) -> dict:
             {
                 "N": n,
                 "ik_jp_us_per_pose": 1e6 * t_ik / n,
+                "full_ik_jp_us_per_pose": 1e6 * t_full / n,
                 "fk_from_home_us_per_pose": 1e6 * t_fk / n,
                 "fk_iterations_median": float(np.median(fk.iterations)),
                 "fk_iterations_max": int(np.max(fk.iterations)),
@@ -73,12 +72,14 @@ def main(argv: list[str] | None = None) -> dict:
     }
     big = next(r for r in rows if r["N"] == max(args.sizes))
     lines = [
-        "| N | IK + J_p [us/pose] | FK from home [us/pose] | FK iterations (median / max) |",
-        "| ---: | ---: | ---: | ---: |",
+        "| N | IK + J_p, lean [us/pose] | full IK + J_p [us/pose] | FK from home [us/pose] "
+        "| FK iterations (median / max) |",
+        "| ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in rows:
         lines.append(
-            f"| {r['N']} | {r['ik_jp_us_per_pose']:.2f} | {r['fk_from_home_us_per_pose']:.2f} "
+            f"| {r['N']} | {r['ik_jp_us_per_pose']:.2f} | {r['full_ik_jp_us_per_pose']:.2f} "
+            f"| {r['fk_from_home_us_per_pose']:.2f} "
             f"| {r['fk_iterations_median']:.0f} / {r['fk_iterations_max']} |"
         )
     lines.append(

@@ -22,7 +22,13 @@ from .errors import (
     WorkspaceError,
 )
 from .forward_kinematics import ForwardKinematicsResult, forward_kinematics
-from .kinematics import base_jacobian, inverse_kinematics, leg_velocities, platform_jacobian
+from .kinematics import (
+    base_jacobian,
+    inverse_kinematics,
+    leg_lengths_and_jacobian,
+    leg_velocities,
+    platform_jacobian,
+)
 from .model import HexapodModel, build_model
 from .rotations import cardan_angles, rotation_matrix
 from .simulation import Plant, SimulationResult, simulate
@@ -61,6 +67,7 @@ __all__ = [
     "forward_kinematics",
     "inverse_dynamics",
     "inverse_kinematics",
+    "leg_lengths_and_jacobian",
     "leg_velocities",
     "load_design",
     "mass_matrix",

@@ -207,3 +207,17 @@ def test_bad_base_pose_and_twists_raise(design):
         leg_velocities(design, design.home_pose, np.zeros(5))
     with pytest.raises(ValueError):  # InputError is a ValueError too
         inverse_kinematics(design, design.home_pose, np.zeros(3))
+
+
+def test_lean_leg_lengths_and_jacobian_equal_the_full_inverse_kinematics(design):
+    from hexapod_pin import leg_lengths_and_jacobian
+
+    poses = sample_workspace_poses(design, 300, seed=18).reshape(3, 100, 6)
+    bases = np.random.default_rng(19).uniform(-1, 1, (3, 100, 6)) * 0.02
+    for base in (None, bases):
+        b, J = leg_lengths_and_jacobian(design, poses, base)
+        k = inverse_kinematics(design, poses, base)
+        assert b.shape == (3, 100, 6) and J.shape == (3, 100, 6, 6)
+        assert np.max(np.abs(b - k.b)) < IK_TOL and np.max(np.abs(J - k.J_p)) < IK_TOL
+    with pytest.raises(InputError):
+        leg_lengths_and_jacobian(design, [0, 0, np.nan, 0, 0, 0])
