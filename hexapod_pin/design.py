@@ -111,6 +111,17 @@ class RigidBody:
     __hash__ = None  # type: ignore[assignment]
 
 
+def merge_bodies(a: RigidBody, b: RigidBody, name: str) -> RigidBody:
+    """Two bodies given in the same frame as one rigid body (parallel-axis theorem about the common centre)."""
+    m = a.mass + b.mass
+    c = (a.mass * a.com + b.mass * b.com) / m
+    inertia = np.zeros((3, 3))
+    for body in (a, b):
+        d = body.com - c
+        inertia += body.inertia + body.mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+    return RigidBody(m, c, inertia, name=name)
+
+
 def cylinder_inertia(mass: float, radius: float, length: float, inner_radius: float = 0.0) -> np.ndarray:
     """Inertia about the centre of a (hollow) cylinder with its axis along ``z``, shape ``(3, 3)`` [kg m^2]."""
     r2 = radius**2 + inner_radius**2
@@ -349,14 +360,7 @@ class HexapodDesign:
         """The platform and the payload as one rigid body in {M} (the paper's platform with its offset ``s``)."""
         if self.payload is None:
             return self.platform
-        p, q = self.platform, self.payload
-        m = p.mass + q.mass
-        c = (p.mass * p.com + q.mass * q.com) / m
-        inertia = np.zeros((3, 3))
-        for body in (p, q):
-            d = body.com - c
-            inertia += body.inertia + body.mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
-        return RigidBody(m, c, inertia, name="platform+payload")
+        return merge_bodies(self.platform, self.payload, "platform+payload")
 
     @property
     def body_count(self) -> int:

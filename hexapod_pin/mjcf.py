@@ -51,7 +51,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .design import HexapodDesign, RigidBody
+from .design import HexapodDesign, RigidBody, merge_bodies
 from .errors import InputError
 from .kinematics import inverse_kinematics
 from .model import STANDARD_GRAVITY
@@ -101,17 +101,6 @@ def _inertial(body: RigidBody) -> str:
     c = body.inertia
     full = (c[0, 0], c[1, 1], c[2, 2], c[0, 1], c[0, 2], c[1, 2])
     return f'<inertial pos="{_v(body.com)}" mass="{_f(body.mass)}" fullinertia="{_v(full)}"/>'
-
-
-def _merge(a: RigidBody, b: RigidBody, name: str) -> RigidBody:
-    """Two bodies in one frame as one rigid body (parallel-axis theorem about the common centre of gravity)."""
-    m = a.mass + b.mass
-    c = (a.mass * a.com + b.mass * b.com) / m
-    inertia = np.zeros((3, 3))
-    for body in (a, b):
-        d = body.com - c
-        inertia += body.inertia + body.mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
-    return RigidBody(m, c, inertia, name=name)
 
 
 def solver_parameters(timestep: float, stiff: bool = True) -> dict:
@@ -183,7 +172,7 @@ def mjcf_string(
     ]
     support = design.support
     if spindle == "armature":
-        support = _merge(design.support, design.spindle, "support+spindle")
+        support = merge_bodies(design.support, design.spindle, "support+spindle")
     for i in range(6):
         b0 = float(b_home[i])
         phi0 = (b0 - b_min) / P
