@@ -230,9 +230,3 @@ def twist_from_pose_rate(pose: object, pose_rate: object) -> np.ndarray:
     pd = as_array(pose_rate, "pose_rate", (6,))
     E = angular_velocity_matrix(p[..., 3:])
     return np.concatenate([pd[..., :3], np.einsum("...ij,...j->...i", E, pd[..., 3:])], axis=-1)
-
-
-def pose_transform(pose: object) -> tuple[np.ndarray, np.ndarray]:
-    """``(R, t)`` of a pose ``(..., 6)``: rotation ``(..., 3, 3)`` and translation ``(..., 3)`` [m]."""
-    p = check_pose_array(pose)
-    return rotation_matrix(p[..., 3:]), p[..., :3].copy()
