@@ -22,7 +22,7 @@ import numpy as np
 from ._checks import as_array
 from .design import HexapodDesign
 from .errors import AssemblyModeError, ConvergenceError, SingularityError, WorkspaceError
-from .kinematics import check_pose_array, scaled_jacobian
+from .kinematics import check_pose_array, legs_from_transform, scaled_jacobian
 from .rotations import cardan_angles, exp_so3, rotation_matrix
 from .singularity import PARALLEL_SINGULAR_COND
 from .workspace import check_leg_lengths, check_pose
@@ -107,13 +107,9 @@ def forward_kinematics(
     sign0 = None
     active = np.ones(n, dtype=bool)
     for k in range(max_iter + 1):
-        arms = np.einsum("njk,ik->nij", R, design.platform_anchors)
-        bvec = t[:, None, :] + arms - u
-        bl = np.linalg.norm(bvec, axis=-1)
+        bl, J = legs_from_transform(design, R, t, u)
         r = bf - bl
         res = np.max(np.abs(r), axis=-1)
-        e = bvec / bl[..., None]
-        J = np.concatenate([e, np.cross(arms, e)], axis=-1)
         det = np.linalg.det(scaled_jacobian(design, J))
         if sign0 is None:
             sign0 = np.sign(det)

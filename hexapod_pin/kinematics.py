@@ -143,14 +143,22 @@ def leg_lengths_and_jacobian(
     the other outputs (about four times faster on large batches).
     """
     p, z = _poses(pose, base_pose)
-    R = rotation_matrix(p[..., 3:])
-    r = np.matmul(R[..., None, :, :], design.platform_anchors[:, :, None])[..., 0]  # T_IM o_i, (..., 6, 3)
     if z is None:
         u = design.base_anchors
     else:
         R_B = rotation_matrix(z[..., 3:])
         u = z[..., None, :3] + np.matmul(R_B[..., None, :, :], design.base_anchors[:, :, None])[..., 0]
-    bv = p[..., None, :3] + r - u
+    return legs_from_transform(design, rotation_matrix(p[..., 3:]), p[..., :3], u)
+
+
+def legs_from_transform(
+    design: HexapodDesign, R_IM: np.ndarray, t: np.ndarray, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``b`` ``(..., 6)`` and ``J_p`` ``(..., 6, 6)`` from the platform rotation ``(..., 3, 3)``, the TCP position
+    ``(..., 3)`` and the U-joint centres ``u_i`` in {I} (``(..., 6, 3)`` or ``(6, 3)``), without input checks (the
+    kernel of :func:`leg_lengths_and_jacobian` and of the forward kinematics' Newton steps)."""
+    r = np.matmul(R_IM[..., None, :, :], design.platform_anchors[:, :, None])[..., 0]  # T_IM o_i, (..., 6, 3)
+    bv = t[..., None, :] + r - u
     b = np.sqrt(np.einsum("...ij,...ij->...i", bv, bv))
     e = bv / b[..., None]
     J = np.empty((*b.shape, 6))
