@@ -3,6 +3,10 @@
 Run: ``python benchmarks/bench_dynamics.py [--repeats 7] [--sizes 1 100 1000] [--out benchmarks/results]``.
 Writes ``dynamics.json`` and ``dynamics.md`` (machine and package versions included). Times are medians of the
 repeats, measured in the same process one after the other, so their ratio is meaningful on a noisy machine.
+
+Both sides do the same work: ``M, M_B, G, g`` and ``F`` from the same states, without input checks (the
+Newton-Euler oracle has none). The Pinocchio call with its default workspace and singularity checks
+(``check_workspace=True``) is timed too, in its own column.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from hexapod_pin import HexapodDesign, HexapodModel, newton_euler
 from hexapod_pin import dynamics as pin_dynamics
 
 FIELDS = ("F", "M", "M_B", "G", "g")
+TARGET_SPEEDUP = 3.0
 
 
 def random_states(design: HexapodDesign, n: int, seed: int) -> tuple[np.ndarray, ...]:
@@ -54,29 +59,43 @@ def main(argv: list[str] | None = None) -> dict:
                 f: float(np.max(np.abs(getattr(res, f) - getattr(ref, f))) / np.max(np.abs(getattr(ref, f))))
                 for f in FIELDS
             }
-            t_pin = median_time(lambda s=states, m=model: pin_dynamics.inverse_dynamics(m, *s), args.repeats)
+            t_pin = median_time(
+                lambda s=states, m=model: pin_dynamics.inverse_dynamics(m, *s, check_workspace=False), args.repeats
+            )
+            t_checked = median_time(lambda s=states, m=model: pin_dynamics.inverse_dynamics(m, *s), args.repeats)
             rows.append(
                 {
                     "N": n,
                     "model": name,
                     "pinocchio_us_per_sample": 1e6 * t_pin / n,
+                    "pinocchio_checked_us_per_sample": 1e6 * t_checked / n,
                     "newton_euler_us_per_sample": 1e6 * t_ne / n,
                     "speedup_pinocchio_over_ne": t_ne / t_pin,
                     "max_relative_error": max(err.values()),
                     "relative_error": err,
                 }
             )
-    result = {"rows": rows, "repeats": args.repeats}
+    exact = [r for r in rows if r["model"] != "armature"]
+    worst = min(r["speedup_pinocchio_over_ne"] for r in exact)
+    verdict = "met" if worst >= TARGET_SPEEDUP else "missed"
+    result = {"rows": rows, "repeats": args.repeats, "target_speedup": TARGET_SPEEDUP, "verdict": verdict}
     lines = [
-        "| N | Pinocchio model | Pinocchio [us/sample] | Newton-Euler [us/sample] | NE / Pinocchio "
-        "| max rel. error vs NE |",
-        "| ---: | --- | ---: | ---: | ---: | ---: |",
+        "| N | Pinocchio model | Pinocchio [us/sample] | NE [us/sample] | NE / Pinocchio "
+        "| Pinocchio with checks [us/sample] | max rel. error vs NE |",
+        "| ---: | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in rows:
         lines.append(
             f"| {r['N']} | {r['model']} | {r['pinocchio_us_per_sample']:.1f} | {r['newton_euler_us_per_sample']:.1f} "
-            f"| {r['speedup_pinocchio_over_ne']:.2f} | {r['max_relative_error']:.1e} |"
+            f"| {r['speedup_pinocchio_over_ne']:.2f} | {r['pinocchio_checked_us_per_sample']:.1f} "
+            f"| {r['max_relative_error']:.1e} |"
         )
+    lines += [
+        "",
+        f"Target: the exact models (mimic, helical) at least {TARGET_SPEEDUP:.0f} x faster than Newton-Euler at "
+        f"every N, agreeing to 1e-9: {verdict} (slowest {worst:.2f} x; largest error "
+        f"{max(r['max_relative_error'] for r in exact):.1e}). The armature model is an approximation (error shown).",
+    ]
     write_report(args.out, "dynamics", result, "\n".join(lines))
     result["info"] = json.loads((args.out / "dynamics.json").read_text())["info"]
     return result

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import InputError
@@ -54,3 +56,29 @@ def as_non_negative(x: object, name: str) -> float:
     if v < 0.0:
         raise InputError(f"{name}: must be >= 0, got {v}")
     return v
+
+
+def as_vectors(names: tuple[str, ...], values: tuple[object, ...], size: int = 6) -> tuple[np.ndarray, ...]:
+    """Several single vectors ``(size,)`` as float arrays, checked in one pass (the real-time loops' inputs).
+
+    Raises:
+        InputError: naming the first argument that is not numeric, has another shape or holds NaN or infinity.
+    """
+    out = []
+    total = 0.0
+    for name, x in zip(names, values, strict=True):
+        if type(x) is np.ndarray and x.dtype == np.float64:
+            a = x
+        else:
+            try:
+                a = np.asarray(x, dtype=float)
+            except (TypeError, ValueError) as e:
+                raise InputError(f"{name}: expected a numeric array of shape ({size},), got {x!r}") from e
+        if a.shape != (size,):
+            raise InputError(f"{name}: expected shape ({size},), got {a.shape}")
+        total += float(a @ a)
+        out.append(a)
+    if not math.isfinite(total):  # NaN or infinity somewhere (or values beyond 1e154): find and name it
+        for name, a in zip(names, out, strict=True):
+            as_array(a, name, (size,))
+    return tuple(out)

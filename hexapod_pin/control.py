@@ -17,6 +17,10 @@ eq. (2) is the pure feedforward ``F = J_p^-T (M_B A_B + G + g)`` at the desired,
 The internal model is set independently of the plant (:class:`InternalModel`): the full model, a reduced
 real-time model (armature spindles and the legs' velocity-product terms dropped, as in the paper's section 7),
 or a model with parameter errors (payload mass, centre of gravity, inertia).
+
+A controller step never forms ``M``: the right-hand side ``M A_cmd + M_B A_B + G + g`` is one inverse dynamics
+of the tree, ``S_P^T rnea(q, v, a)`` at the commanded acceleration (:class:`~hexapod_pin.dynamics.SampleDynamics`,
+the compiled tree state plus one ``rnea``), about 20 us per step.
 """
 
 from __future__ import annotations
@@ -28,12 +32,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_array, as_scalar
+from ._checks import as_array, as_scalar, as_vectors
 from .design import HexapodDesign, RigidBody
-from .dynamics import DynamicsResult, platform_dynamics
+from .dynamics import DynamicsResult, SampleDynamics, platform_dynamics
 from .errors import InputError
 from .model import HexapodModel
 from .rotations import cross, rotation_matrix
+from .tree_kernel import add_body_velocity_terms, rotation_from_cardan
 
 #: The default control rate [Hz], usual for such drives.
 DEFAULT_RATE = 1000.0
@@ -87,6 +92,12 @@ class Measurement:
     base_twist: np.ndarray
     base_acceleration: np.ndarray
 
+    def __post_init__(self) -> None:
+        names = ("pose", "twist", "base_pose", "base_twist", "base_acceleration")
+        values = as_vectors(tuple(f"measurement.{n}" for n in names), tuple(getattr(self, n) for n in names))
+        for n, v in zip(names, values, strict=True):
+            object.__setattr__(self, n, v)
+
 
 @dataclass(frozen=True)
 class Reference:
@@ -95,6 +106,12 @@ class Reference:
     pose: np.ndarray
     twist: np.ndarray
     acceleration: np.ndarray
+
+    def __post_init__(self) -> None:
+        names = ("pose", "twist", "acceleration")
+        values = as_vectors(tuple(f"reference.{n}" for n in names), tuple(getattr(self, n) for n in names))
+        for n, v in zip(names, values, strict=True):
+            object.__setattr__(self, n, v)
 
 
 def perturbed_payload(
@@ -131,6 +148,13 @@ class InternalModel:
         self.model = HexapodModel(design, spindle=spindle, moving_base=True)
         self.leg_velocity_terms = leg_velocity_terms
         self._platform = design.platform_with_payload
+        self._sample = SampleDynamics(self.model)
+        self._zero6 = np.zeros(6)
+        # The platform's own velocity terms (reduced model): mass, centre of gravity and inertia about the TCP in {M}.
+        body = self._platform
+        self._com_M = np.asarray(body.com, dtype=float)
+        self._theta_M = np.asarray(body.inertia_about_origin(), dtype=float)
+        self._mass = float(body.mass)
 
     @classmethod
     def full(cls, design: HexapodDesign) -> InternalModel:
@@ -157,6 +181,30 @@ class InternalModel:
         G = self._platform_velocity_terms(np.atleast_2d(pose), np.atleast_2d(twist))
         return dataclasses.replace(res, G=G)
 
+    def generalized_force(
+        self,
+        pose: np.ndarray,
+        twist: np.ndarray,
+        acceleration: np.ndarray,
+        base_pose: np.ndarray | None = None,
+        base_twist: np.ndarray | None = None,
+        base_acceleration: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``M A + M_B A_B + G + g`` ``(6,)`` and ``J_p`` ``(6, 6)`` at one state (``float64`` arrays ``(6,)``).
+
+        The reduced model keeps only the platform's own velocity terms in ``G``: the tree is evaluated at zero
+        velocities (no leg velocity terms, no drift) and eq. (28)'s platform terms are added.
+        """
+        sd = self._sample
+        if self.leg_velocity_terms:
+            rhs = sd.generalized_force(pose, twist, acceleration, base_pose, base_twist, base_acceleration)
+            return rhs, sd.state.J_p
+        z = self._zero6
+        rhs = sd.generalized_force(pose, z, acceleration, base_pose, None if base_pose is None else z,
+                                   base_acceleration)  # fmt: skip
+        add_body_velocity_terms(sd.state.R, self._com_M, self._theta_M, self._mass, twist, rhs)
+        return rhs, sd.state.J_p
+
     def _platform_velocity_terms(self, pose: np.ndarray, twist: np.ndarray) -> np.ndarray:
         """Eq. (28)'s velocity terms of the platform alone: ``[m w x (w x s); w x (Theta_O w)]`` in {I}."""
         body = self._platform
@@ -174,6 +222,20 @@ def pose_error(reference_pose: np.ndarray, pose: np.ndarray) -> np.ndarray:
     R_ref = rotation_matrix(reference_pose[3:])
     R = rotation_matrix(pose[3:])
     return np.concatenate([reference_pose[:3] - pose[:3], pin.log3(R_ref @ R.T)])  # log3: accurate up to pi
+
+
+class _PoseError:
+    """:func:`pose_error` for validated ``float64`` poses, with preallocated rotations (the controller's loop)."""
+
+    def __init__(self) -> None:
+        self.R_ref, self.R, self.out = np.eye(3), np.eye(3), np.zeros(6)
+
+    def __call__(self, reference_pose: np.ndarray, pose: np.ndarray) -> np.ndarray:
+        rotation_from_cardan(reference_pose[3:], self.R_ref)
+        rotation_from_cardan(pose[3:], self.R)
+        self.out[:3] = reference_pose[:3] - pose[:3]
+        self.out[3:] = pin.log3(self.R_ref @ self.R.T)
+        return self.out
 
 
 class Controller:
@@ -195,9 +257,9 @@ class Controller:
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def _servo(self, res: DynamicsResult, rhs: np.ndarray) -> np.ndarray:
-        F = np.linalg.solve(res.J_p[0].T, rhs)
-        return self.internal.design.pitch * F
+    def _servo(self, rhs: np.ndarray, J_p: np.ndarray) -> np.ndarray:
+        """Servo moments ``P J_p^-T rhs`` ``(6,)`` [N m] (a new array)."""
+        return self.internal.design.pitch * np.linalg.solve(J_p.T, rhs)
 
 
 class IdealStabilization(Controller):
@@ -206,9 +268,9 @@ class IdealStabilization(Controller):
     name = "ideal stabilisation (eq. 2)"
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
-        res = self.internal.terms(ref.pose, np.zeros(6), m.base_pose, m.base_twist)
-        rhs = res.M_B[0] @ m.base_acceleration + res.G[0] + res.g[0]
-        return self._servo(res, rhs)
+        z = np.zeros(6)
+        rhs, J_p = self.internal.generalized_force(ref.pose, z, z, m.base_pose, m.base_twist, m.base_acceleration)
+        return self._servo(rhs, J_p)
 
 
 class ComputedTorque(Controller):
@@ -219,16 +281,16 @@ class ComputedTorque(Controller):
     def __init__(self, model: InternalModel, gains: PDGains | None = None, rate: float = DEFAULT_RATE) -> None:
         super().__init__(model, rate)
         self.gains = gains if gains is not None else pd_gains()
+        self._pose_error = _PoseError()
 
     def command(self, m: Measurement, ref: Reference) -> np.ndarray:
         """The new control variable ``v = A_ref + K_D e_dot + K_P e`` (eq. 5), ``(6,)``."""
-        e = pose_error(ref.pose, m.pose)
+        e = self._pose_error(ref.pose, m.pose)
         return ref.acceleration + self.gains.K_D * (ref.twist - m.twist) + self.gains.K_P * e
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
-        res = self.internal.terms(m.pose, m.twist, None, None)
-        rhs = res.M[0] @ self.command(m, ref) + res.G[0] + res.g[0]
-        return self._servo(res, rhs)
+        rhs, J_p = self.internal.generalized_force(m.pose, m.twist, self.command(m, ref))
+        return self._servo(rhs, J_p)
 
 
 class StabilizationTracking(ComputedTorque):
@@ -237,9 +299,10 @@ class StabilizationTracking(ComputedTorque):
     name = "stabilisation and tracking (eq. 7)"
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
-        res = self.internal.terms(m.pose, m.twist, m.base_pose, m.base_twist)
-        rhs = res.M[0] @ self.command(m, ref) + res.M_B[0] @ m.base_acceleration + res.G[0] + res.g[0]
-        return self._servo(res, rhs)
+        rhs, J_p = self.internal.generalized_force(
+            m.pose, m.twist, self.command(m, ref), m.base_pose, m.base_twist, m.base_acceleration
+        )
+        return self._servo(rhs, J_p)
 
 
 __all__ = [

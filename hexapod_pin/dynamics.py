@@ -16,8 +16,10 @@ virtual power projects the tree's equations ``M_t a + h_t = tau + K^T lambda`` o
 The paper's eq. (7) writes one ``M`` for both accelerations; here the two differ (the legs' inertia couples
 differently to the base than to the platform), so ``M_B`` is kept separate.
 
-All functions take batches ``(N, 6)`` (or single samples ``(6,)``) and loop over samples only for the
-Pinocchio calls; the linear algebra is batched in numpy.
+All functions take batches ``(N, 6)`` (or single samples ``(6,)``): the tree states come from the compiled
+closed-form kernel (:mod:`hexapod_pin.tree_kernel`) in one call, then each sample costs one ``crba`` and two
+``rnea`` and one compiled projection. :class:`SampleDynamics` is the single-sample path of the real-time loops
+(controller, plant): no checks, no allocations but Pinocchio's, one ``rnea`` for an inverse dynamics.
 """
 
 from __future__ import annotations
@@ -29,13 +31,16 @@ import pinocchio as pin
 
 from .design import HexapodDesign
 from .errors import InputError, SingularityError
-from .model import HexapodModel, TreeState, _batch
+from .model import HexapodModel, _batch
 from .singularity import PARALLEL_SINGULAR_COND
+from .tree_kernel import platform_terms, platform_terms_batch, project
 from .workspace import check_pose
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
 _MODELS_KEPT = 4
+#: Samples per compiled projection in the batched path (their tree mass matrices stay in cache).
+_CHUNK = 256
 
 
 @dataclass(frozen=True)
@@ -72,21 +77,6 @@ def _as_model(model: HexapodModel | HexapodDesign) -> HexapodModel:
     return _MODELS[-1]
 
 
-def _terms(model: HexapodModel, st: TreeState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tree mass matrices, gravity and velocity terms per sample: ``(N, nv, nv)``, ``(N, nv)``, ``(N, nv)``."""
-    m, d = model.model, model.data
-    n, nv = st.q.shape[0], model.nv
-    M_t = np.empty((n, nv, nv))
-    g_t = np.empty((n, nv))
-    h_t = np.empty((n, nv))
-    zero = np.zeros(nv)
-    for k in range(n):
-        M_t[k] = pin.crba(m, d, st.q[k])
-        g_t[k] = pin.rnea(m, d, st.q[k], zero, zero)
-        h_t[k] = pin.rnea(m, d, st.q[k], st.v[k], st.a[k])
-    return M_t, g_t, h_t - g_t
-
-
 def platform_dynamics(
     model: HexapodModel | HexapodDesign,
     pose: object,
@@ -99,7 +89,19 @@ def platform_dynamics(
     """``M, M_B, G, g, J_p`` at platform (and base) states; ``F`` is the force for zero accelerations."""
     hm = _as_model(model)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
-    return _result(hm, st, None, None)
+    return _result(hm, st, None, None, check_workspace)
+
+
+@dataclass(frozen=True)
+class _States:
+    """Compiled tree states of a batch with zero platform and base accelerations (see ``compiled_arrays``)."""
+
+    q: np.ndarray
+    v: np.ndarray
+    c: np.ndarray
+    S_P: np.ndarray
+    S_B: np.ndarray
+    J_p: np.ndarray
 
 
 def _state(
@@ -109,31 +111,61 @@ def _state(
     base_pose: object | None,
     base_twist: object | None,
     check_workspace: bool,
-) -> TreeState:
-    """Validate the poses (workspace and singularity) and build the tree state with zero accelerations."""
+) -> _States:
+    """Validate the poses (workspace and singularity) and build the tree states with zero accelerations."""
+    p = _batch(pose, "pose")
+    n = p.shape[0]
+    V = _batch(twist, "twist", n)
+    moving = base_pose is not None or base_twist is not None
+    if moving and not hm.moving_base:
+        raise InputError("base motion given to a fixed-base model: build it with moving_base=True")
+    z = _batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
+    Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
     if check_workspace:
-        check_pose(hm.design, pose, base_pose)
-    return hm.tree_state(pose, twist, np.zeros(6), base_pose, base_twist, None)
+        check_pose(hm.design, p, z if base_pose is not None else None)
+    zero = np.zeros((n, 6))
+    q, v, c, S_P, S_B, J_p, _, _ = hm.compiled_arrays(p, V, zero, z, Vb, zero)
+    return _States(q, v, c, S_P, S_B, J_p)
 
 
-def _result(hm: HexapodModel, st: TreeState, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
-    M_t, g_t, G_t = _terms(hm, st)
-    SPt = np.swapaxes(st.S_P, -1, -2)
-    M = SPt @ M_t @ st.S_P
-    M_B = SPt @ M_t @ st.S_B
-    G = np.einsum("nij,nj->ni", SPt, G_t)
-    g = np.einsum("nij,nj->ni", SPt, g_t)
-    J_p = st.legs.J_p
+def _result(
+    hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray | None, checked: bool = False
+) -> DynamicsResult:
+    m, d = hm.model, hm.data
+    n, nv = st.q.shape[0], hm.nv
+    M, M_B = np.empty((n, 6, 6)), np.empty((n, 6, 6))
+    G, g = np.empty((n, 6)), np.empty((n, 6))
+    chunk = min(n, _CHUNK)  # the tree terms of a chunk of samples, then one compiled projection per chunk
+    M_t, h_t = np.empty((chunk, nv, nv)), np.empty((chunk, nv))
+    g_t = np.empty((chunk, 0 if hm.moving_base else nv))  # a moving base needs no gravity call (platform_terms)
+    crba, gravity, rnea = pin.crba, pin.computeGeneralizedGravity, pin.rnea
+    for k0 in range(0, n, chunk):
+        k1 = min(n, k0 + chunk)
+        for j, (q, v, c) in enumerate(zip(st.q[k0:k1], st.v[k0:k1], st.c[k0:k1], strict=True)):
+            M_t[j] = crba(m, d, q)
+            h_t[j] = rnea(m, d, q, v, c)
+            if not hm.moving_base:
+                g_t[j] = gravity(m, d, q)
+        j = k1 - k0
+        platform_terms_batch(
+            st.S_P[k0:k1], st.S_B[k0:k1], M_t[:j], h_t[:j], g_t[:j], hm.gravity,
+            M[k0:k1], M_B[k0:k1], G[k0:k1], g[k0:k1],
+        )  # fmt: skip
+    J_p = st.J_p
     rhs = G + g
     if A is not None:
         rhs = rhs + np.einsum("nij,nj->ni", M, A)
     if Ab is not None:
         rhs = rhs + np.einsum("nij,nj->ni", M_B, Ab)
-    F = _solve_transposed(hm.design, J_p, rhs)
+    F = _solve_transposed(hm.design, J_p, rhs, checked)
     return DynamicsResult(F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
 
 
-def _solve_transposed(design: HexapodDesign, J_p: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+def _solve_transposed(design: HexapodDesign, J_p: np.ndarray, rhs: np.ndarray, checked: bool = False) -> np.ndarray:
+    """``J_p^-T rhs``; refuses singular ``J_p`` unless the workspace check (``checked``, which bounds the scaled
+    condition number by the design's limit) already has."""
+    if checked:
+        return np.linalg.solve(np.swapaxes(J_p, -1, -2), rhs[..., None])[..., 0]
     cond = np.linalg.cond(J_p)
     if np.any(~(cond < PARALLEL_SINGULAR_COND)):
         k = int(np.argmax(~(cond < PARALLEL_SINGULAR_COND)))
@@ -181,7 +213,7 @@ def inverse_dynamics(
     A = _batch(acceleration, "acceleration", n)
     Ab = _base_acceleration(hm, base_acceleration, n)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
-    return _result(hm, st, A, Ab)
+    return _result(hm, st, A, Ab, check_workspace)
 
 
 def _base_acceleration(hm: HexapodModel, base_acceleration: object | None, n: int) -> np.ndarray | None:
@@ -216,3 +248,77 @@ def forward_dynamics(
     if Ab is not None:
         rhs = rhs - np.einsum("nij,nj->ni", res.M_B, Ab)
     return np.linalg.solve(res.M, rhs[..., None])[..., 0]
+
+
+class SampleDynamics:
+    """The platform-coordinate dynamics of one sample at a time, for real-time loops (controller, plant).
+
+    The compiled tree state (:class:`~hexapod_pin.model.SampleState`) plus Pinocchio: an inverse dynamics is one
+    ``rnea``, ``J_p^T F = S_P^T rnea(q, v, S_P A + S_B A_B + c)`` (the same equation as :func:`inverse_dynamics`,
+    whose terms are that ``rnea`` split by linearity); the terms ``M, M_B, G, g`` add one ``crba`` and two ``rnea``.
+    Inputs are ``float64`` arrays ``(6,)`` in {I} and are not checked: validate at the boundary. The returned
+    arrays are owned by this object and overwritten by the next call; copy them to keep them.
+
+    Args:
+        model: the Pinocchio model (any spindle variant, fixed or moving base).
+    """
+
+    def __init__(self, model: HexapodModel) -> None:
+        self.model = model
+        self.state = model.sample_state()
+        self._m, self._d = model.model, model.data
+        nv = model.nv
+        self._zero = np.zeros(nv)
+        self._zero6 = np.zeros(6)
+        self._no_gravity = np.zeros(0)
+        self._rhs = np.zeros(6)
+        self.M, self.M_B = np.zeros((6, 6)), np.zeros((6, 6))
+        self.G, self.g = np.zeros(6), np.zeros(6)
+
+    def generalized_force(
+        self,
+        pose: np.ndarray,
+        twist: np.ndarray,
+        acceleration: np.ndarray,
+        base_pose: np.ndarray | None = None,
+        base_twist: np.ndarray | None = None,
+        base_acceleration: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """``J_p^T F = M A + M_B A_B + G + g``, ``(6,)`` [N, N m] on ``[t_ddot; omega_dot]`` in {I}."""
+        st = self.state.update_pose(pose, twist, acceleration, base_pose, base_twist, base_acceleration)
+        tau = pin.rnea(self._m, self._d, st.q, st.v, st.a)
+        project(st.S_P, tau, self._rhs)
+        return self._rhs
+
+    def inverse_dynamics(
+        self,
+        pose: np.ndarray,
+        twist: np.ndarray,
+        acceleration: np.ndarray,
+        base_pose: np.ndarray | None = None,
+        base_twist: np.ndarray | None = None,
+        base_acceleration: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Servo forces ``F`` ``(6,)`` [N] (the spindle moments are ``P F``) for one platform and base state."""
+        rhs = self.generalized_force(pose, twist, acceleration, base_pose, base_twist, base_acceleration)
+        return np.linalg.solve(self.state.J_p.T, rhs)
+
+    def terms(
+        self,
+        pose: np.ndarray,
+        twist: np.ndarray,
+        base_pose: np.ndarray | None = None,
+        base_twist: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``M, M_B (6, 6)``, ``G, g (6,)`` at one state (``J_p`` is ``self.state.J_p`` afterwards)."""
+        z6 = self._zero6
+        self.state.update_pose(pose, twist, z6, base_pose, base_twist, z6)
+        return self._terms_at_state()
+
+    def _terms_at_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        st, m, d = self.state, self._m, self._d
+        M_t = pin.crba(m, d, st.q)
+        h_t = pin.rnea(m, d, st.q, st.v, st.a)
+        g_t = self._no_gravity if self.model.moving_base else pin.computeGeneralizedGravity(m, d, st.q)
+        platform_terms(st.S_P, st.S_B, M_t, h_t, g_t, self.model.gravity, self.M, self.M_B, self.G, self.g)
+        return self.M, self.M_B, self.G, self.g

@@ -34,7 +34,9 @@ from ._checks import as_array, as_scalar
 from .design import HexapodDesign
 from .errors import DesignError, InputError
 from .kinematics import LegKinematics, inverse_kinematics
-from .rotations import cross, matrix_from_quaternion, quaternion_from_matrix, skew
+from .rotations import cross, matrix_from_quaternion, quaternion_from_matrix, rotation_matrix, skew
+from .tree_kernel import LEG_COLUMNS, rotation_from_cardan, tree_state_batch
+from .tree_kernel import tree_state as _tree_state_kernel
 from .urdf import urdf_string
 
 SPINDLE_VARIANTS = ("mimic", "helical", "armature")
@@ -246,6 +248,22 @@ class HexapodModel:
             tip, anchor = m.frames[int(self.tip_frames[i])], m.frames[int(self.anchor_frames[i])]
             assert tip.parentJoint == self._stroke_joints[i] and tip.placement.isIdentity()
             assert anchor.parentJoint == jp and np.allclose(anchor.placement.translation, design.platform_anchors[i])
+        # The compiled kernel's constants (hexapod_pin.tree_kernel): design geometry and tree indices.
+        self._kernel_constants = (
+            np.ascontiguousarray(design.platform_anchors, dtype=float),
+            np.ascontiguousarray(design.base_anchors, dtype=float),
+            np.ascontiguousarray(design.u_joint_rotations, dtype=float),
+            np.ascontiguousarray(design.spherical_joint_axes, dtype=float),
+            float(design.leg_length_min),
+            float(self.stroke_scale),
+            spindle == "helical",
+            np.ascontiguousarray(self.leg_q, dtype=np.int64),
+            np.ascontiguousarray(self.leg_v, dtype=np.int64),
+            int(self.platform_q),
+            int(self.platform_v),
+            int(self.base_q) if moving_base else -1,
+            int(self.base_v) if moving_base else -1,
+        )
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -311,10 +329,12 @@ class HexapodModel:
     ) -> TreeState:
         """Tree state ``(q, v, a)`` and velocity maps from platform and base states; batch ``(N,)``.
 
-        Two exact methods give the same result (a test checks it to 1e-12): ``"kinematic"`` (default) maps the
+        Three exact methods give the same result (tests check it to 1e-12): ``"kinematic"`` (default) maps the
         platform and base twists to the U-joint and stroke rates with the closed-form leg kinematics, vectorised
-        over the batch (see :meth:`_leg_rows`); ``"constraints"`` solves Pinocchio's closure constraints
-        ``K v = 0``, ``K a + gamma = 0`` sample by sample (12 frame Jacobians and accelerations each).
+        over the batch in numpy (see :meth:`_leg_rows`); ``"compiled"`` runs the same formulas compiled
+        (:mod:`hexapod_pin.tree_kernel`, about 10x faster on batches, 100x on one sample); ``"constraints"`` solves
+        Pinocchio's closure constraints ``K v = 0``, ``K a + gamma = 0`` sample by sample (12 frame Jacobians and
+        accelerations each).
 
         Args:
             pose: platform poses ``(N, 6)`` in {I} [m, rad]; twist: ``[t_dot; omega]`` in {I}, ``(N, 6)``;
@@ -332,6 +352,8 @@ class HexapodModel:
         z = _batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
         Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
         Ab = _batch(base_acceleration, "base_acceleration", n) if base_acceleration is not None else np.zeros((n, 6))
+        if method == "compiled":
+            return self._tree_state_compiled(p, V, A, z, Vb, Ab)
         legs = inverse_kinematics(self.design, p, z if self.moving_base else None)
         q = self._configuration(p, z if self.moving_base else None, legs)
         nv = self.nv
@@ -368,7 +390,7 @@ class HexapodModel:
             a[:, lv] += np.einsum("nij,nj->ni", S_P[:, lv], A) + np.einsum("nij,nj->ni", S_B[:, lv], Ab)
             return TreeState(q=q, v=v, a=a, S_P=S_P, S_B=S_B, legs=legs)
         if method != "constraints":
-            raise InputError(f"method: expected 'kinematic' or 'constraints', got {method!r}")
+            raise InputError(f"method: expected 'kinematic', 'compiled' or 'constraints', got {method!r}")
         # Loop closures: K v = 0 and K a + gamma = 0, K = d(tip - anchor)/dq in {I} (18 x nv).
         lv = self._leg_v
         # Pass 1 (Pinocchio per sample): closure Jacobians. Then one batched solve for the leg rows of S.
@@ -387,6 +409,35 @@ class HexapodModel:
             gamma[k] = self._closure_acceleration()
         a[:, lv] = -np.linalg.solve(K_L, gamma[..., None])[..., 0]
         return TreeState(q=q, v=v, a=a, S_P=S_P, S_B=S_B, legs=legs)
+
+    def _tree_state_compiled(
+        self, p: np.ndarray, V: np.ndarray, A: np.ndarray, z: np.ndarray, Vb: np.ndarray, Ab: np.ndarray
+    ) -> TreeState:
+        q, v, a, S_P, S_B, _, _, _ = self.compiled_arrays(p, V, A, z, Vb, Ab)
+        return TreeState(q=q, v=v, a=a, S_P=S_P, S_B=S_B, legs=inverse_kinematics(self.design, p, z))
+
+    def compiled_arrays(
+        self, p: np.ndarray, V: np.ndarray, A: np.ndarray, z: np.ndarray, Vb: np.ndarray, Ab: np.ndarray
+    ) -> tuple[np.ndarray, ...]:
+        """The compiled kernel over validated batches ``(N, 6)`` (base states zero for a fixed base).
+
+        Returns ``q (N, nq)``, ``v, a (N, nv)``, ``S_P, S_B (N, nv, 6)``, ``J_p, J_B (N, 6, 6)`` and the per-leg
+        values ``legs (N, 6, 5)`` (see :class:`SampleState`).
+        """
+        n, nv = p.shape[0], self.nv
+        q, v, a = np.zeros((n, self.nq)), np.zeros((n, nv)), np.zeros((n, nv))
+        S_P, S_B = np.zeros((n, nv, 6)), np.zeros((n, nv, 6))
+        J_p, J_B, legs = np.empty((n, 6, 6)), np.empty((n, 6, 6)), np.empty((n, 6, LEG_COLUMNS))
+        c = np.ascontiguousarray
+        tree_state_batch(
+            rotation_matrix(p[:, 3:]), c(p[:, :3]), c(V), c(A), rotation_matrix(z[:, 3:]), c(z[:, :3]), c(Vb), c(Ab),
+            *self._kernel_constants, q, v, a, S_P, S_B, J_p, J_B, legs,
+        )  # fmt: skip
+        return q, v, a, S_P, S_B, J_p, J_B, legs
+
+    def sample_state(self) -> SampleState:
+        """A preallocated single-sample tree state filled by the compiled kernel (for real-time loops)."""
+        return SampleState(self)
 
     # ------------------------------------------------------------------ tree-level dynamics
     def servo_torque(self, servo_moments: object) -> np.ndarray:
@@ -604,6 +655,90 @@ class HexapodModel:
         return out
 
 
+class SampleState:
+    """One tree state, overwritten in place by the compiled kernel (:mod:`hexapod_pin.tree_kernel`).
+
+    The real-time loops (controller, plant) call :meth:`update` once per evaluation: no input checks and no
+    allocation, about 2 us. All vectors in {I}; after an update:
+
+    Attributes:
+        q ``(nq,)``, v, a ``(nv,)``: the tree state (Pinocchio conventions).
+        S_P, S_B: ``(nv, 6)``, ``v = S_P V + S_B V_B``.
+        J_p, J_B: ``(6, 6)`` platform and base Jacobians (``b_dot = J_p V - J_B V_B``).
+        legs: ``(6, 5)`` per leg: length [m], U-joint angles theta1, theta2 [rad], spherical cone angle [rad],
+            length rate [m/s] (columns ``tree_kernel.LEG_*``).
+        R, R_B: ``(3, 3)`` platform and base rotations of the last :meth:`update_pose`.
+    """
+
+    def __init__(self, model: HexapodModel) -> None:
+        nv = model.nv
+        self.model = model
+        self.q, self.v, self.a = np.zeros(model.nq), np.zeros(nv), np.zeros(nv)
+        self.S_P, self.S_B = np.zeros((nv, 6)), np.zeros((nv, 6))
+        self.J_p, self.J_B, self.legs = np.zeros((6, 6)), np.zeros((6, 6)), np.zeros((6, LEG_COLUMNS))
+        self.R, self.R_B = np.eye(3), np.eye(3)
+        self._zero6, self._zero3 = np.zeros(6), np.zeros(3)
+        self._constants = model._kernel_constants
+        self._moving = model.moving_base
+
+    def update(
+        self,
+        R: np.ndarray,
+        t: np.ndarray,
+        V: np.ndarray,
+        A: np.ndarray,
+        R_B: np.ndarray | None = None,
+        t_B: np.ndarray | None = None,
+        V_B: np.ndarray | None = None,
+        A_B: np.ndarray | None = None,
+    ) -> SampleState:
+        """Fill the state from the platform rotation ``R (3, 3)``, TCP position ``t (3,)``, twist and acceleration
+        ``(6,)`` in {I}, and the base's (``None``: at rest at {I}; a fixed-base model ignores them).
+
+        Shapes are checked (the compiled kernel does not check bounds); values are not: NaN gives NaN.
+        """
+        z6, z3 = self._zero6, self._zero3
+        if not self._moving or R_B is None:
+            R_B, t_B = _EYE3, z3
+        V_B = z6 if V_B is None or not self._moving else V_B
+        A_B = z6 if A_B is None or not self._moving else A_B
+        if R.shape != _S33 or t.shape != _S3 or V.shape != _S6 or A.shape != _S6:
+            raise InputError(f"platform state: expected R (3, 3), t (3,), V and A (6,), got "
+                             f"{R.shape}, {t.shape}, {V.shape}, {A.shape}")  # fmt: skip
+        if R_B.shape != _S33 or t_B.shape != _S3 or V_B.shape != _S6 or A_B.shape != _S6:
+            raise InputError(f"base state: expected R_B (3, 3), t_B (3,), V_B and A_B (6,), got "
+                             f"{R_B.shape}, {t_B.shape}, {V_B.shape}, {A_B.shape}")  # fmt: skip
+        _tree_state_kernel(
+            R, t, V, A, R_B, t_B, V_B, A_B, *self._constants,
+            self.q, self.v, self.a, self.S_P, self.S_B, self.J_p, self.J_B, self.legs,
+        )  # fmt: skip
+        return self
+
+    def update_pose(
+        self,
+        pose: np.ndarray,
+        twist: np.ndarray,
+        acceleration: np.ndarray,
+        base_pose: np.ndarray | None = None,
+        base_twist: np.ndarray | None = None,
+        base_acceleration: np.ndarray | None = None,
+    ) -> SampleState:
+        """:meth:`update` from Cardan poses ``(6,)`` [m, rad] (``float64`` arrays; shapes checked, values not)."""
+        if pose.shape != _S6 or (base_pose is not None and base_pose.shape != _S6):
+            raise InputError(f"pose, base_pose: expected shape (6,), got {pose.shape}, "
+                             f"{None if base_pose is None else base_pose.shape}")  # fmt: skip
+        rotation_from_cardan(pose[3:], self.R)
+        if base_pose is None or not self._moving:
+            return self.update(self.R, pose[:3], twist, acceleration, None, None, base_twist, base_acceleration)
+        rotation_from_cardan(base_pose[3:], self.R_B)
+        return self.update(self.R, pose[:3], twist, acceleration, self.R_B, base_pose[:3], base_twist,
+                           base_acceleration)  # fmt: skip
+
+
+_EYE3 = np.eye(3)
+_S3, _S6, _S33 = (3,), (6,), (3, 3)
+
+
 def _local(Rt: np.ndarray, V: np.ndarray) -> np.ndarray:
     return np.concatenate([np.einsum("nij,nj->ni", Rt, V[:, :3]), np.einsum("nij,nj->ni", Rt, V[:, 3:])], axis=-1)
 
@@ -630,4 +765,4 @@ def build_model(design: HexapodDesign, **kwargs: object) -> HexapodModel:
     return HexapodModel(design, **kwargs)  # type: ignore[arg-type]
 
 
-__all__ = ["SPINDLE_VARIANTS", "HexapodModel", "TreeState", "build_model"]
+__all__ = ["SPINDLE_VARIANTS", "HexapodModel", "SampleState", "TreeState", "build_model"]

@@ -383,3 +383,22 @@ def test_perturbed_payload_changes_the_gravity_terms_by_its_extra_weight(design)
     err = _rel(g_pert - g_nom, expected)
     print(f"perturbed payload (+10 %): change of g vs the extra weight {expected.round(3)}: {err:.1e}")
     assert err <= EXACT_RTOL
+
+
+@pytest.mark.parametrize("kind", ["full", "reduced"])
+def test_one_rnea_step_equals_the_assembled_terms(design, internal, kind):
+    """The controllers' right-hand side (one tree inverse dynamics) equals M A + M_B A_B + G + g from terms()."""
+    rng = np.random.default_rng(750)
+    model = internal[kind]
+    poses = sample_workspace_poses(design, 8, seed=751, box=STATE_BOX)
+    worst = 0.0
+    for p in poses:
+        V, A = rng.normal(size=6) * TWIST_SCALE, rng.normal(size=6) * 5
+        z = rng.uniform(-1, 1, 6) * [0.01, 0.01, 0.01, 0.02, 0.02, 0.02]
+        Vb, Ab = rng.normal(size=6) * 0.1, rng.normal(size=6)
+        res = model.terms(p, V, z, Vb)
+        expected = res.M[0] @ A + res.M_B[0] @ Ab + res.G[0] + res.g[0]
+        rhs, J_p = model.generalized_force(p, V, A, z, Vb, Ab)
+        worst = max(worst, _rel(rhs, expected))
+        assert np.array_equal(J_p, res.J_p[0])
+    assert worst <= EXACT_RTOL

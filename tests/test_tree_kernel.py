@@ -1,0 +1,145 @@
+"""The compiled tree-state kernel and the single-sample dynamics against the numpy path, Pinocchio and Newton-Euler."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import sample_workspace_poses
+
+from hexapod_pin import HexapodModel, InputError, dynamics, newton_euler
+from hexapod_pin.dynamics import SampleDynamics
+from hexapod_pin.kinematics import inverse_kinematics
+from hexapod_pin.rotations import quaternion_from_matrix, rotation_matrix
+from hexapod_pin.tree_kernel import (
+    LEG_B,
+    LEG_B_DOT,
+    LEG_SPHERICAL,
+    LEG_THETA1,
+    LEG_THETA2,
+    _quaternion,
+    rotation_from_cardan,
+)
+
+#: Exact formulas on both sides; round-off is amplified by 1/P (~200) on the helical coordinates.
+REL_TOL = 1e-11
+BOX = np.array([0.05, 0.05, 0.05, 0.1, 0.1, 0.1])
+
+
+def _states(design, n, seed, moving):
+    rng = np.random.default_rng(seed)
+    poses = sample_workspace_poses(design, n, seed=seed + 1, box=BOX)
+    V, A = rng.normal(size=(n, 6)), rng.normal(size=(n, 6)) * 5
+    if not moving:
+        return poses, V, A, None, None, None
+    z = rng.uniform(-1, 1, (n, 6)) * [0.02, 0.02, 0.02, 0.04, 0.04, 0.04]
+    return poses, V, A, z, rng.normal(size=(n, 6)), rng.normal(size=(n, 6)) * 5
+
+
+def _close(x, y, tol=REL_TOL):
+    return np.max(np.abs(x - y)) <= tol * max(1.0, float(np.max(np.abs(y))))
+
+
+@pytest.mark.parametrize("spindle", ["mimic", "helical", "armature"])
+@pytest.mark.parametrize("moving_base", [False, True])
+def test_compiled_tree_state_equals_numpy_and_constraint_paths(design, spindle, moving_base):
+    model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
+    p, V, A, z, Vb, Ab = _states(design, 30, 60, moving_base)
+    base = {"base_pose": z, "base_twist": Vb, "base_acceleration": Ab} if moving_base else {}
+    c = model.tree_state(p, V, A, **base, method="compiled")
+    for method in ("kinematic", "constraints"):
+        ref = model.tree_state(p, V, A, **base, method=method)
+        for field in ("q", "v", "a", "S_P", "S_B"):
+            assert _close(getattr(c, field), getattr(ref, field)), (method, field)
+
+
+@pytest.mark.parametrize("moving_base", [False, True])
+def test_sample_state_fills_every_output_like_the_batch(design, moving_base):
+    model = HexapodModel(design, spindle="mimic", moving_base=moving_base)
+    p, V, A, z, Vb, Ab = _states(design, 12, 61, moving_base)
+    zz = np.zeros_like(p) if z is None else z
+    legs = inverse_kinematics(design, p, z)
+    ref = model.tree_state(p, V, A, *(() if z is None else (z, Vb, Ab)))
+    st = model.sample_state()
+    for k in range(p.shape[0]):
+        args = (p[k], V[k], A[k]) + (() if z is None else (z[k], Vb[k], Ab[k]))
+        st.update_pose(*args)
+        for field in ("q", "v", "a", "S_P", "S_B"):
+            assert _close(getattr(st, field), getattr(ref, field)[k]), field
+        assert _close(st.J_p, legs.J_p[k], 1e-14)
+        assert _close(st.J_B, legs.J_B[k], 1e-14)
+        assert _close(st.legs[:, LEG_B], legs.b[k], 1e-14)
+        assert _close(st.legs[:, [LEG_THETA1, LEG_THETA2]], legs.u_joint_angles[k], 1e-13)
+        assert _close(st.legs[:, LEG_SPHERICAL], legs.spherical_joint_angles[k], 1e-12)
+        b_dot = legs.J_p[k] @ V[k] - (0 if Vb is None else legs.J_B[k] @ Vb[k])
+        assert _close(st.legs[:, LEG_B_DOT], b_dot, 1e-14)
+        assert _close(st.R, rotation_matrix(p[k, 3:]), 1e-15)
+        assert _close(st.R_B, rotation_matrix(zz[k, 3:]), 1e-15)
+
+
+def test_compiled_quaternion_matches_numpy_on_every_branch():
+    rng = np.random.default_rng(62)
+    # Rotations near each of Shepperd's four branches (angle close to pi about x, y, z, and small ones).
+    mats = [rotation_matrix(rng.uniform(-0.3, 0.3, 3))]
+    for axis in np.eye(3):
+        mats.append(pin.exp3((np.pi - 0.05) * axis + rng.uniform(-0.02, 0.02, 3)))
+    mats += [pin.exp3(rng.uniform(-3, 3, 3)) for _ in range(50)]
+    out = np.empty(4)
+    for R in mats:
+        _quaternion(np.ascontiguousarray(R), out, 0)
+        assert np.max(np.abs(out - quaternion_from_matrix(R))) < 1e-15
+    R = np.empty((3, 3))
+    ang = rng.uniform(-1, 1, 3)
+    rotation_from_cardan(ang, R)
+    assert np.max(np.abs(R - rotation_matrix(ang))) < 1e-16
+
+
+@pytest.mark.parametrize("spindle", ["mimic", "helical"])
+@pytest.mark.parametrize("moving_base", [False, True])
+def test_sample_dynamics_equals_newton_euler(design, spindle, moving_base):
+    """One rnea (inverse dynamics) and crba + rnea (terms) per sample against the hand-derived oracle."""
+    model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
+    ne = newton_euler.NewtonEulerModel(design)
+    p, V, A, z, Vb, Ab = _states(design, 10, 63, moving_base)
+    ref = newton_euler.inverse_dynamics(ne, p, V, A, z, Vb, Ab)
+    sd = SampleDynamics(model)
+    for k in range(p.shape[0]):
+        base = () if z is None else (z[k], Vb[k], Ab[k])
+        F = sd.inverse_dynamics(p[k], V[k], A[k], *base)
+        assert np.max(np.abs(F - ref.F[k])) <= 1e-12 * np.max(np.abs(ref.F[k]))
+        M, M_B, G, g = sd.terms(p[k], V[k], *base[:2])
+        for x, y in ((M, ref.M[k]), (G, ref.G[k]), (g, ref.g[k])):
+            assert np.max(np.abs(x - y)) <= 1e-12 * max(1.0, np.max(np.abs(y)))
+        if moving_base:
+            assert np.max(np.abs(M_B - ref.M_B[k])) <= 1e-12 * np.max(np.abs(ref.M_B[k]))
+
+
+def test_gravity_from_the_mass_matrices_equals_pinocchios_gravity(design):
+    """The moving-base shortcut g = (M + M_B) [0, 0, g0, 0, 0, 0] against computeGeneralizedGravity."""
+    model = HexapodModel(design, spindle="mimic", moving_base=True)
+    p, V, _, z, Vb, _ = _states(design, 20, 64, True)
+    st = model.tree_state(p, V, np.zeros_like(p), z, Vb, np.zeros_like(p))
+    res = dynamics.platform_dynamics(model, p, V, z, Vb)
+    for k in range(p.shape[0]):
+        g_t = pin.computeGeneralizedGravity(model.model, model.data, st.q[k])
+        g_ref = st.S_P[k].T @ g_t
+        assert np.max(np.abs(res.g[k] - g_ref)) <= 1e-12 * np.max(np.abs(g_ref))
+
+
+def test_sample_dynamics_outputs_are_reused_buffers(design):
+    sd = SampleDynamics(HexapodModel(design))
+    a = sd.generalized_force(design.home_pose, np.zeros(6), np.zeros(6))
+    first = a.copy()
+    b = sd.generalized_force(design.home_pose + 0.01, np.zeros(6), np.zeros(6))
+    assert a is b and not np.allclose(first, b)
+
+
+def test_sample_state_refuses_wrong_shapes(design):
+    st = HexapodModel(design).sample_state()
+    z = np.zeros(6)
+    with pytest.raises(InputError, match="pose"):
+        st.update_pose(np.zeros(5), z, z)
+    with pytest.raises(InputError, match="platform state"):
+        st.update_pose(design.home_pose, np.zeros(7), z)
+    with pytest.raises(InputError, match="base state"):
+        st.update_pose(design.home_pose, z, z, np.zeros(6), np.zeros(3), z)
