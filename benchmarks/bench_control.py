@@ -2,6 +2,8 @@
 
 Run: ``python benchmarks/bench_control.py [--repeats 200] [--out DIR]``.
 Target (issue): the eq. (7) step with the full model at most 20 x one ``pin.rnea`` on the same model.
+The step's right-hand side ``M A + M_B A_B + G + g`` is one tree inverse dynamics (one ``rnea``), see
+``hexapod_pin.control``; the rest is compiled (``hexapod_pin.tree_kernel``).
 """
 
 from __future__ import annotations
@@ -61,9 +63,9 @@ def main(argv: list[str] | None = None) -> dict:
         *(f"| {k} | {r['controller_us']:.1f} | {r['rnea_us']:.2f} | {r['ratio']:.0f} |" for k, r in rows.items()),
         "",
         f"Target eq. (7) full <= {TARGET_RATIO:.0f} x rnea: {verdict} ({full['ratio']:.0f} x, "
-        f"{full['ratio'] / TARGET_RATIO:.1f} x the target). The step is single-sample numpy glue (inverse "
-        "kinematics, the closed-form velocity map, free-flyer conversions, projections) around one crba and two "
-        "rnea; see the profile in control.json.",
+        f"{full['ratio'] / TARGET_RATIO:.2f} x the target). One step: the compiled PD command (pose error with "
+        "log3), the compiled tree state at the measured pose, one rnea at the commanded acceleration, a compiled "
+        "projection and 6 x 6 solve; profile in control.json.",
     ]
     result = {"rows": rows, "target_ratio": TARGET_RATIO, "verdict": verdict, "profile": profile_text}
     write_report(args.out, "control", result, "\n".join(lines))

@@ -20,9 +20,11 @@ QUICK = {
     "bench_dynamics": ["--sizes", "1", "4", "--repeats", "1"],
     "bench_kinematics": ["--sizes", "1", "8", "--repeats", "1"],
     "bench_control": ["--repeats", "3"],
-    "bench_closed_loop": ["--duration", "0.05"],
+    "bench_closed_loop": ["--duration", "0.05", "--repeats", "1"],
     "bench_plant_mujoco": ["--quick"],
 }
+#: Options of the full run (the default sizes otherwise).
+FULL = {"bench_closed_loop": ["--full"]}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
         if not (HERE / f"{name}.py").exists():
             continue
         module = importlib.import_module(name)
-        extra = quick_args if args.quick else []
+        extra = quick_args if args.quick else FULL.get(name, [])
         try:
             module.main([*extra, "--out", str(args.out)])
         except ImportError as err:  # MuJoCo is optional

@@ -38,7 +38,7 @@ from .dynamics import DynamicsResult, SampleDynamics, platform_dynamics
 from .errors import InputError
 from .model import HexapodModel
 from .rotations import cross, rotation_matrix
-from .tree_kernel import add_body_velocity_terms, rotation_from_cardan
+from .tree_kernel import add_body_velocity_terms, pd_command, servo_moments
 
 #: The default control rate [Hz], usual for such drives.
 DEFAULT_RATE = 1000.0
@@ -98,6 +98,15 @@ class Measurement:
         for n, v in zip(names, values, strict=True):
             object.__setattr__(self, n, v)
 
+    @classmethod
+    def unchecked(cls, t: float, *arrays: np.ndarray) -> Measurement:
+        """Build from ``float64`` arrays ``(6,)`` known to be finite, without the checks (the simulation loop)."""
+        m = object.__new__(cls)
+        object.__setattr__(m, "t", t)
+        for n, v in zip(("pose", "twist", "base_pose", "base_twist", "base_acceleration"), arrays, strict=True):
+            object.__setattr__(m, n, v)
+        return m
+
 
 @dataclass(frozen=True)
 class Reference:
@@ -112,6 +121,15 @@ class Reference:
         values = as_vectors(tuple(f"reference.{n}" for n in names), tuple(getattr(self, n) for n in names))
         for n, v in zip(names, values, strict=True):
             object.__setattr__(self, n, v)
+
+    @classmethod
+    def unchecked(cls, pose: np.ndarray, twist: np.ndarray, acceleration: np.ndarray) -> Reference:
+        """Build from ``float64`` arrays ``(6,)`` known to be finite, without the checks (the simulation loop)."""
+        r = object.__new__(cls)
+        object.__setattr__(r, "pose", pose)
+        object.__setattr__(r, "twist", twist)
+        object.__setattr__(r, "acceleration", acceleration)
+        return r
 
 
 def perturbed_payload(
@@ -224,20 +242,6 @@ def pose_error(reference_pose: np.ndarray, pose: np.ndarray) -> np.ndarray:
     return np.concatenate([reference_pose[:3] - pose[:3], pin.log3(R_ref @ R.T)])  # log3: accurate up to pi
 
 
-class _PoseError:
-    """:func:`pose_error` for validated ``float64`` poses, with preallocated rotations (the controller's loop)."""
-
-    def __init__(self) -> None:
-        self.R_ref, self.R, self.out = np.eye(3), np.eye(3), np.zeros(6)
-
-    def __call__(self, reference_pose: np.ndarray, pose: np.ndarray) -> np.ndarray:
-        rotation_from_cardan(reference_pose[3:], self.R_ref)
-        rotation_from_cardan(pose[3:], self.R)
-        self.out[:3] = reference_pose[:3] - pose[:3]
-        self.out[3:] = pin.log3(self.R_ref @ self.R.T)
-        return self.out
-
-
 class Controller:
     """Base class: a fixed sample rate and :meth:`update` returning servo moments ``(6,)`` [N m]."""
 
@@ -259,7 +263,7 @@ class Controller:
 
     def _servo(self, rhs: np.ndarray, J_p: np.ndarray) -> np.ndarray:
         """Servo moments ``P J_p^-T rhs`` ``(6,)`` [N m] (a new array)."""
-        return self.internal.design.pitch * np.linalg.solve(J_p.T, rhs)
+        return servo_moments(J_p, rhs, self.internal.design.pitch)
 
 
 class IdealStabilization(Controller):
@@ -281,12 +285,14 @@ class ComputedTorque(Controller):
     def __init__(self, model: InternalModel, gains: PDGains | None = None, rate: float = DEFAULT_RATE) -> None:
         super().__init__(model, rate)
         self.gains = gains if gains is not None else pd_gains()
-        self._pose_error = _PoseError()
+        self._command = np.zeros(6)
 
     def command(self, m: Measurement, ref: Reference) -> np.ndarray:
-        """The new control variable ``v = A_ref + K_D e_dot + K_P e`` (eq. 5), ``(6,)``."""
-        e = self._pose_error(ref.pose, m.pose)
-        return ref.acceleration + self.gains.K_D * (ref.twist - m.twist) + self.gains.K_P * e
+        """The new control variable ``v = A_ref + K_D e_dot + K_P e`` (eq. 5), ``(6,)``, with the error of
+        :func:`pose_error` (compiled: :func:`hexapod_pin.tree_kernel.pd_command`; reused buffer)."""
+        g = self.gains
+        pd_command(ref.pose, ref.twist, ref.acceleration, m.pose, m.twist, g.K_P, g.K_D, self._command)
+        return self._command
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
         rhs, J_p = self.internal.generalized_force(m.pose, m.twist, self.command(m, ref))

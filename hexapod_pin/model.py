@@ -35,7 +35,15 @@ from .design import HexapodDesign
 from .errors import DesignError, InputError
 from .kinematics import LegKinematics, inverse_kinematics
 from .rotations import cross, matrix_from_quaternion, quaternion_from_matrix, rotation_matrix, skew
-from .tree_kernel import LEG_COLUMNS, rotation_from_cardan, tree_state_batch
+from .tree_kernel import (
+    CF_SIZE,
+    CI_SIZE,
+    LEG_COLUMNS,
+    tree_state_batch,
+    tree_state_poses,
+    workspace_offsets,
+)
+from .tree_kernel import closure_error as _closure_error_kernel
 from .tree_kernel import tree_state as _tree_state_kernel
 from .urdf import urdf_string
 
@@ -264,6 +272,14 @@ class HexapodModel:
             int(self.base_q) if moving_base else -1,
             int(self.base_v) if moving_base else -1,
         )
+        c = self._kernel_constants
+        #: The same constants packed for the kernel's real-time entry points (see ``hexapod_pin.tree_kernel``).
+        self._cf = np.concatenate([c[0].ravel(), c[1].ravel(), c[2].ravel(), c[3].ravel(), [c[4], c[5]]])
+        self._ci = np.concatenate(
+            [c[7].ravel(), c[8].ravel(), [c[9], c[10], c[11], c[12], int(c[6]), self.nq, self.nv]]
+        )
+        self._ci = self._ci.astype(np.int64)
+        assert self._cf.shape == (CF_SIZE,) and self._ci.shape == (CI_SIZE,)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -545,8 +561,14 @@ class HexapodModel:
         return a, lam, tau_base
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
-        """Kinetic ``1/2 v^T M_t v`` and potential energy (gravity, zero at z = 0 of {I}) [J] of one state."""
+        """Kinetic ``1/2 v^T M_t v`` and potential energy (gravity, zero at z = 0 of {I}) [J] of one state.
+
+        Pinocchio's ``computeKineticEnergy`` and ``computePotentialEnergy`` (``- sum m_i g . c_i``, the same zero);
+        both reject mimic joints, whose models sum ``1/2 v^T crba(q) v`` and the bodies' ``m g z`` instead.
+        """
         m, d = self.model, self.data
+        if self.spindle != "mimic":
+            return float(pin.computeKineticEnergy(m, d, q, v)), float(pin.computePotentialEnergy(m, d, q))
         M_t = pin.crba(m, d, q)
         pin.forwardKinematics(m, d, q)
         grav = -m.gravity.linear
@@ -556,6 +578,13 @@ class HexapodModel:
             if inertia.mass > 0.0:
                 U += inertia.mass * float(grav @ d.oMi[j].act(inertia.lever))
         return 0.5 * float(v @ M_t @ v), U
+
+    def max_closure_error(self, q: np.ndarray) -> float:
+        """The largest tip-anchor distance [m] of one tree configuration ``(nq,)``, by the compiled forward map of
+        the joint coordinates (:func:`hexapod_pin.tree_kernel.closure_error`; :meth:`closure_error` is
+        Pinocchio's forward kinematics, 20x slower, and a test checks that both agree)."""
+        c = self._kernel_constants
+        return _closure_error_kernel(q, c[0], c[1], c[2], c[4], c[5], c[6], c[7], c[9], c[11])
 
     def _leg_rows(
         self, legs: LegKinematics, V: np.ndarray, Vb: np.ndarray, S_P: np.ndarray, S_B: np.ndarray, a: np.ndarray
@@ -673,12 +702,19 @@ class SampleState:
     def __init__(self, model: HexapodModel) -> None:
         nv = model.nv
         self.model = model
-        self.q, self.v, self.a = np.zeros(model.nq), np.zeros(nv), np.zeros(nv)
-        self.S_P, self.S_B = np.zeros((nv, 6)), np.zeros((nv, 6))
-        self.J_p, self.J_B, self.legs = np.zeros((6, 6)), np.zeros((6, 6)), np.zeros((6, LEG_COLUMNS))
-        self.R, self.R_B = np.eye(3), np.eye(3)
+        o = workspace_offsets(model.nq, nv)
+        #: Every output in one buffer (the kernel's workspace); the attributes are views into it.
+        self.ws = np.zeros(o[-1])
+        ws = self.ws
+        self.q, self.v, self.a = ws[o[0] : o[1]], ws[o[1] : o[2]], ws[o[2] : o[3]]
+        self.S_P, self.S_B = ws[o[3] : o[4]].reshape(nv, 6), ws[o[4] : o[5]].reshape(nv, 6)
+        self.J_p, self.J_B = ws[o[5] : o[6]].reshape(6, 6), ws[o[6] : o[7]].reshape(6, 6)
+        self.legs = ws[o[7] : o[8]].reshape(6, LEG_COLUMNS)
+        self.R, self.R_B = ws[o[8] : o[9]].reshape(3, 3), ws[o[9] : o[10]].reshape(3, 3)
+        self.R[:], self.R_B[:] = np.eye(3), np.eye(3)
         self._zero6, self._zero3 = np.zeros(6), np.zeros(3)
         self._constants = model._kernel_constants
+        self._cf, self._ci = model._cf, model._ci
         self._moving = model.moving_base
 
     def update(
@@ -724,15 +760,26 @@ class SampleState:
         base_acceleration: np.ndarray | None = None,
     ) -> SampleState:
         """:meth:`update` from Cardan poses ``(6,)`` [m, rad] (``float64`` arrays; shapes checked, values not)."""
-        if pose.shape != _S6 or (base_pose is not None and base_pose.shape != _S6):
-            raise InputError(f"pose, base_pose: expected shape (6,), got {pose.shape}, "
-                             f"{None if base_pose is None else base_pose.shape}")  # fmt: skip
-        rotation_from_cardan(pose[3:], self.R)
+        z6 = self._zero6
         if base_pose is None or not self._moving:
-            return self.update(self.R, pose[:3], twist, acceleration, None, None, base_twist, base_acceleration)
-        rotation_from_cardan(base_pose[3:], self.R_B)
-        return self.update(self.R, pose[:3], twist, acceleration, self.R_B, base_pose[:3], base_twist,
-                           base_acceleration)  # fmt: skip
+            base_pose = base_twist = base_acceleration = z6
+        base_twist = z6 if base_twist is None else base_twist
+        base_acceleration = z6 if base_acceleration is None else base_acceleration
+        if (
+            pose.shape != _S6
+            or twist.shape != _S6
+            or acceleration.shape != _S6
+            or base_pose.shape != _S6
+            or base_twist.shape != _S6
+            or base_acceleration.shape != _S6
+        ):
+            raise InputError(
+                "pose, twist, acceleration, base_pose, base_twist, base_acceleration: expected shape (6,) each, got "
+                f"{[x.shape for x in (pose, twist, acceleration, base_pose, base_twist, base_acceleration)]}"
+            )
+        tree_state_poses(pose, twist, acceleration, base_pose, base_twist, base_acceleration, self._cf, self._ci,
+                         self.ws)  # fmt: skip
+        return self
 
 
 _EYE3 = np.eye(3)

@@ -1,11 +1,21 @@
-"""The plant: constrained forward dynamics of the full open tree with its six loop closures, driven by a controller.
+"""The plant: constrained forward dynamics of the open tree with its six loop closures, driven by a controller.
 
-- Dynamics: :meth:`hexapod_pin.model.HexapodModel.constrained_dynamics` on the exact (helical) spindle model:
-  the tree's KKT system with the closure constraints, Baumgarte-stabilised, and the base accelerations
-  prescribed exactly (a partitioned solve: with a fixed base this is what ``pin.constraintDynamics`` computes).
-- Integrators at a fixed step: ``"rk4"`` on the embedded coordinates (positions, joint angles and the platform's
-  quaternion, renormalised after each step) and ``"euler"``, semi-implicit Euler (``v`` first, then
-  ``pin.integrate``). Baumgarte gains are checked against the step: ``sqrt(Kp) dt > 0.5`` is refused.
+Two formulations of the same constrained dynamics, on the exact (helical) spindle model by default:
+
+- ``formulation="reduced"`` (default): the closures are solved exactly, in closed form, at every evaluation
+  (:mod:`hexapod_pin.tree_kernel`): the tree state follows from the platform's, ``v = S_P V + S_B V_B`` with
+  ``K S_P = 0`` (the null-space, or embedding, method), and the platform accelerates by
+  ``M A = J_p^T F - S_P^T rnea(q, v, c + S_B A_B)``, ``M = S_P^T crba(q) S_P``. One ``crba``, one ``rnea`` and
+  two compiled calls per evaluation; the loop-closure error is round-off (no drift, nothing to stabilise).
+- ``formulation="tree"``: :meth:`hexapod_pin.model.HexapodModel.constrained_dynamics`, the tree's KKT system
+  with the closure constraints, Baumgarte-stabilised, and the base accelerations prescribed exactly (a
+  partitioned solve: with a fixed base this is what ``pin.constraintDynamics`` computes). Its closure error is
+  the Baumgarte drift; kept as the independent check of the reduced one (a test compares their trajectories).
+
+- Integrators at a fixed step: ``"rk4"`` and ``"euler"``, semi-implicit Euler (velocity first, then the pose
+  with the new velocity). The reduced formulation integrates the platform's position, quaternion (renormalised)
+  and twist in {I}; the tree formulation the embedded tree coordinates (``pin.integrate`` for Euler).
+  Baumgarte gains are checked against the step: ``sqrt(Kp) dt > 0.5`` is refused.
 - Servo moments act as ideal torque generators (the paper's assumption), optionally saturated.
 - Each step checks for non-finite values (raises) and the stroke and U-joint limits; each control sample also
   checks the loop-closure error and the spherical-joint cone angles (which need the inverse kinematics). A limit
@@ -33,8 +43,36 @@ from .design import HexapodDesign
 from .errors import HexapodError, InputError, WorkspaceError
 from .kinematics import inverse_kinematics
 from .model import HexapodModel
-from .rotations import cardan_angles, cross, matrix_from_quaternion, quaternion_from_matrix, rotation_matrix
+from .rotations import (
+    CARDAN_SINGULAR_COS,
+    cardan_angles,
+    cross,
+    matrix_from_quaternion,
+    quaternion_from_matrix,
+    rotation_matrix,
+)
 from .trajectories import FixedPose, Motion
+from .tree_kernel import (
+    BASE_SIZE,
+    LEG_SPHERICAL,
+    RK_F,
+    RK_KX,
+    RK_POWER,
+    RK_SIZE,
+    RK_V,
+    RK_X,
+    RK_XS,
+    cardan_from_rotation,
+    quaternion_to_rotation,
+    rk_euler,
+    rk_finish,
+    rk_rates,
+    tree_state_rk,
+    within_limits,
+)
+
+#: The plant's formulations of the constrained dynamics (see the module docstring).
+FORMULATIONS = ("reduced", "tree")
 
 #: Largest allowed ``sqrt(Kp) dt`` of the Baumgarte stabilisation (a run diverged at 1 with dt = 1e-3).
 MAX_BAUMGARTE_STEP = 0.5
@@ -168,7 +206,9 @@ class Plant:
         spindle: the plant's spindle model, ``"helical"`` (exact; default), ``"mimic"`` (exact) or ``"armature"``.
         dt: integration step [s].
         integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
-        baumgarte: ``(Kp, Kd)`` [1/s^2, 1/s]; default a double pole at :data:`BAUMGARTE_OMEGA`.
+        formulation: ``"reduced"`` (closures solved exactly; default) or ``"tree"`` (KKT with Baumgarte).
+        baumgarte: ``(Kp, Kd)`` [1/s^2, 1/s] of the tree formulation; default a double pole at
+            :data:`BAUMGARTE_OMEGA`. The reduced formulation has no closure drift to stabilise and refuses gains.
         saturation: clip the servo moments at this magnitude [N m]; ``True`` for the motor's peak torque.
         closure_tolerance: closure error [m] above which a run stops (a sign of a failed integration).
     """
@@ -180,11 +220,20 @@ class Plant:
         spindle: str = "helical",
         dt: float = 2.5e-4,
         integrator: str = "rk4",
+        formulation: str = "reduced",
         baumgarte: tuple[float, float] | None = None,
         saturation: float | bool | None = None,
         closure_tolerance: float = 1e-4,
     ) -> None:
         self.design = design
+        if formulation not in FORMULATIONS:
+            raise InputError(f"formulation: expected one of {FORMULATIONS}, got {formulation!r}")
+        if formulation == "reduced" and baumgarte is not None:
+            raise InputError(
+                "baumgarte: the reduced formulation solves the closures exactly and has no drift to stabilise; "
+                "use formulation='tree'"
+            )
+        self.formulation = formulation
         self.model = HexapodModel(design, spindle=spindle, moving_base=True)
         self.dt = as_scalar(dt, "dt")
         if self.dt <= 0:
@@ -192,18 +241,20 @@ class Plant:
         if integrator not in ("rk4", "euler"):
             raise InputError(f"integrator: expected 'rk4' or 'euler', got {integrator!r}")
         self.integrator = integrator
-        if baumgarte is None:
-            w = BAUMGARTE_OMEGA
-            baumgarte = (w * w, 2.0 * w)
-        kp, kd = (as_scalar(baumgarte[0], "baumgarte Kp"), as_scalar(baumgarte[1], "baumgarte Kd"))
-        if kp < 0 or kd < 0:
-            raise InputError(f"baumgarte: gains must be >= 0, got {baumgarte}")
-        if math.sqrt(kp) * self.dt > MAX_BAUMGARTE_STEP:
-            raise InputError(
-                f"baumgarte: sqrt(Kp) * dt = {math.sqrt(kp) * self.dt:.3g} > {MAX_BAUMGARTE_STEP}: "
-                "unstable with this step"
-            )
-        self.baumgarte = (kp, kd)
+        self.baumgarte: tuple[float, float] | None = None  # the reduced formulation has no closure drift
+        if formulation == "tree":
+            if baumgarte is None:
+                w = BAUMGARTE_OMEGA
+                baumgarte = (w * w, 2.0 * w)
+            kp, kd = (as_scalar(baumgarte[0], "baumgarte Kp"), as_scalar(baumgarte[1], "baumgarte Kd"))
+            if kp < 0 or kd < 0:
+                raise InputError(f"baumgarte: gains must be >= 0, got {baumgarte}")
+            if math.sqrt(kp) * self.dt > MAX_BAUMGARTE_STEP:
+                raise InputError(
+                    f"baumgarte: sqrt(Kp) * dt = {math.sqrt(kp) * self.dt:.3g} > {MAX_BAUMGARTE_STEP}: "
+                    "unstable with this step"
+                )
+            self.baumgarte = (kp, kd)
         if saturation is True:
             saturation = design.motor_torque_peak
         self.saturation = None if saturation in (None, False) else as_scalar(saturation, "saturation")
@@ -213,6 +264,14 @@ class Plant:
         self._bq, self._bv = m.base_q, m.base_v
         self._leg_q = m.leg_q.ravel()
         self._leg_v = m.leg_v.ravel()
+        if formulation == "reduced":
+            self._reduced = _ReducedDynamics(self.model)
+        self._limits = (
+            float(design.leg_length_min),
+            float(design.leg_length_max),
+            float(design.u_joint_limit),
+            float(design.spherical_joint_limit),
+        )
 
     # ------------------------------------------------------------------ base and platform state
     def base_coordinates(self, base: Motion, t: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -230,11 +289,29 @@ class Plant:
     def prepare_base(self, base: Motion, duration: float) -> None:
         """Tabulate the base motion on the half-step grid of the integrators (RK4's stage times), once per run."""
         n = round(duration / self.dt) + 2
-        self._base_table = self.base_coordinates(base, np.arange(2 * n + 1) * (0.5 * self.dt))
+        t = np.arange(2 * n + 1) * (0.5 * self.dt)
+        self._base_table = self.base_coordinates(base, t)
+        self._base_rows = _base_rows(base.sample(t))
+        self._base_row_views = list(self._base_rows)
         self._base_motion = base
+
+    def _base_at(self, base: Motion, t: float) -> np.ndarray:
+        """The base row ``(24,)`` at ``t``: rotation, origin, twist and acceleration in {I} (tabulated on the grid)."""
+        table = getattr(self, "_base_rows", None)
+        i = round(t / (0.5 * self.dt))
+        if (
+            table is not None
+            and self._base_motion is base
+            and i < table.shape[0]
+            and abs(i * 0.5 * self.dt - t) < 1e-9 * self.dt
+        ):
+            return self._base_row_views[i]  # the same object for the same time (the reduced step's cache key)
+        return _base_rows(base.sample(t))[0]
 
     def platform_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The platform pose ``(6,)`` and twist ``[t_dot; omega]`` in {I} from a tree state."""
+        if self.formulation == "reduced":
+            return self._reduced.platform_pose_twist(q, v)
         R = matrix_from_quaternion(q[self._pq + 3 : self._pq + 7])
         pose = np.concatenate([q[self._pq : self._pq + 3], cardan_angles(R)])
         twist = np.concatenate([R @ v[self._pv : self._pv + 3], R @ v[self._pv + 3 : self._pv + 6]])
@@ -242,6 +319,8 @@ class Plant:
 
     def leg_lengths(self, q: np.ndarray) -> np.ndarray:
         """Leg lengths ``(6,)`` [m] from the tree's stroke coordinates."""
+        if self.formulation == "reduced" and self._reduced.is_last(q):
+            return self._reduced.state.legs[:, 0].copy()
         c = q[self.model.leg_q[:, 2]]
         if self.model.spindle == "helical":
             return self.design.leg_length_min + self.design.pitch * c
@@ -304,6 +383,9 @@ class Plant:
         self, q: np.ndarray, v: np.ndarray, t: float, servo_moments: np.ndarray, base: Motion
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """One integration step from ``t``; returns the new ``q``, ``v`` and the work done over the step [J]."""
+        if self.formulation == "reduced":
+            b0, b1, b2 = (self._base_at(base, t + c * self.dt) for c in (0.0, 0.5, 1.0))
+            return self._reduced.step(q, v, t, servo_moments, b0, b1, b2, self.dt, self.integrator)
         dt = self.dt
         q, v = q.copy(), v.copy()
         if self.integrator == "euler":  # one evaluation per step; the work is first order like the scheme
@@ -334,15 +416,26 @@ class Plant:
         return q_new, v_new, work
 
     def closure_error(self, q: np.ndarray) -> float:
-        """The largest tip-anchor distance [m]."""
-        return float(np.max(self.model.closure_error(q)))
+        """The largest tip-anchor distance [m], from Pinocchio's forward kinematics of the tree configuration."""
+        return self.model.max_closure_error(q)
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """Kinetic plus potential energy of the tree [J] (:meth:`HexapodModel.energy`)."""
+        T, U = self.model.energy(q, v)
+        return T + U
 
     def check_joint_limits(self, q: np.ndarray) -> WorkspaceError | None:
         """The stroke and U-joint limits from the tree coordinates alone (cheap: run after every step)."""
         d = self.design
+        if (
+            self.formulation == "reduced"
+            and self._reduced.is_last(q)
+            and within_limits(self._reduced.state.legs, *self._limits)
+        ):
+            return None  # the kernel's values of this very state: stroke, U-joint and spherical limits all hold
         b = self.leg_lengths(q)
         u = q[self.model.leg_q[:, :2]]
-        if np.all((b >= d.leg_length_min) & (b <= d.leg_length_max)) and np.all(np.abs(u) <= d.u_joint_limit):
+        if b.min() >= d.leg_length_min and b.max() <= d.leg_length_max and max(u.max(), -u.min()) <= d.u_joint_limit:
             return None
         for i in range(6):
             if not d.leg_length_min <= b[i] <= d.leg_length_max:
@@ -359,7 +452,12 @@ class Plant:
         joint = self.check_joint_limits(q)
         if joint is not None:
             return joint
-        sph = inverse_kinematics(d, pose, base_pose).spherical_joint_angles
+        if self.formulation == "reduced" and self._reduced.is_last(q):
+            sph = self._reduced.state.legs[:, LEG_SPHERICAL]  # the kernel's cone angles of this very state
+        else:
+            sph = inverse_kinematics(d, pose, base_pose).spherical_joint_angles
+        if sph.max() <= d.spherical_joint_limit:
+            return None
         for i in range(6):
             if sph[i] > d.spherical_joint_limit:
                 return WorkspaceError(i, "spherical_joint", float(sph[i]), 0.0, d.spherical_joint_limit, unit="rad")
@@ -374,14 +472,111 @@ class Plant:
         return st.q[0], st.v[0]
 
 
-def _rigid_follow(base_sample, relative: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
-    """Platform pose and twist when the legs are clamped: a rigid body moving with the base."""
-    R_B = rotation_matrix(base_sample.pose[0, 3:])
-    t_B = base_sample.pose[0, :3]
+def _base_rows(s) -> np.ndarray:
+    """Base rows ``(N, 24)`` ``[R_B (9, row-major), t_B, V_B, A_B]`` in {I} of a motion sample."""
+    out = np.empty((s.pose.shape[0], BASE_SIZE))
+    out[:, :9] = rotation_matrix(s.pose[:, 3:]).reshape(-1, 9)
+    out[:, 9:12] = s.pose[:, :3]
+    out[:, 12:18] = s.twist
+    out[:, 18:24] = s.acceleration
+    return out
+
+
+class _ReducedDynamics:
+    """The reduced formulation's evaluations and steps (see the module docstring); buffers reused across steps.
+
+    Each evaluation is four calls: the compiled tree state at the stage state, ``crba``, ``rnea`` and the compiled
+    rates (platform acceleration, quaternion rate, the next stage state), on packed buffers
+    (:mod:`hexapod_pin.tree_kernel`: ``rk`` holds the step's state and stages, ``ws`` the tree state).
+    """
+
+    def __init__(self, model: HexapodModel) -> None:
+        self.model = model
+        self.state = model.sample_state()
+        self._m, self._d = model.model, model.data
+        self._cf, self._ci = model._cf, model._ci
+        self._pq, self._pv = model.platform_q, model.platform_v
+        self._pitch = model.design.pitch
+        self._R = np.eye(3)
+        self.rk = np.zeros(RK_SIZE)
+        self._last: tuple | None = None  # (q, v, V): the tree state returned by the last step and its twist
+        self._last_base: np.ndarray | None = None  # the base row of that state
+
+    def _evaluate(self, at: int, base: np.ndarray, i: int, h_next: float, fresh: bool = True) -> float:
+        """Stage ``i`` at ``rk[at:]``; returns the power of servos and base [W]. ``fresh=False``: the workspace
+        already holds the tree state there (the last step's end state, at the same base row)."""
+        st, rk = self.state, self.rk
+        if fresh:
+            tree_state_rk(rk, at, base, self._cf, self._ci, st.ws)
+        M_t = pin.crba(self._m, self._d, st.q)
+        h = pin.rnea(self._m, self._d, st.q, st.v, st.a)
+        rk_rates(rk, i, h_next, M_t, h, base, self._ci, st.ws)
+        return float(rk[RK_POWER] + rk[RK_POWER + 1])
+
+    def is_last(self, q: np.ndarray) -> bool:
+        """Whether ``q`` is the tree state returned by the last step (whose kernel outputs are in ``state``)."""
+        return self._last is not None and self._last[0] is q
+
+    def platform_pose_twist(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pose ``(6,)`` (Cardan) and twist ``(6,)`` in {I} of a tree state."""
+        x, V = self.platform(q, v)
+        quaternion_to_rotation(x, 3, self._R)
+        pose = np.empty(6)
+        pose[:3] = x[:3]
+        if cardan_from_rotation(self._R, pose) < CARDAN_SINGULAR_COS:
+            cardan_angles(self._R)  # raises the SingularityError with its message
+        return pose, V.copy()
+
+    def platform(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``x = [t, quaternion] (7,)`` and the twist ``V`` in {I} of a tree state."""
+        last = self._last
+        if last is not None and last[0] is q and last[1] is v:
+            return q[self._pq : self._pq + 7], last[2]
+        x = q[self._pq : self._pq + 7].copy()
+        quaternion_to_rotation(x, 3, self._R)
+        pv = self._pv
+        V = np.concatenate([self._R @ v[pv : pv + 3], self._R @ v[pv + 3 : pv + 6]])
+        return x, V
+
+    def step(self, q, v, t, servo_moments, base0, base_half, base1, dt, integrator):
+        """One step from the tree state ``(q, v)``; returns the new tree state and the work [J].
+
+        ``base0``, ``base_half``, ``base1``: the base rows ``(24,)`` at ``t``, ``t + dt/2`` and ``t + dt``.
+        """
+        rk = self.rk
+        cached = self.is_last(q) and self._last[1] is v and self._last_base is base0
+        x, V = self.platform(q, v)
+        rk[RK_X:RK_V] = x
+        rk[RK_V:RK_XS] = V
+        rk[RK_F:RK_SIZE] = servo_moments
+        rk[RK_F:RK_SIZE] /= self._pitch
+        if integrator == "euler":
+            work = dt * self._evaluate(RK_X, base0, 0, -1.0, not cached)
+            rk_euler(rk, dt)
+        else:
+            rk[RK_XS:RK_KX] = rk[RK_X:RK_XS]  # the first stage state (x, V) is the step's start
+            p0 = self._evaluate(RK_XS, base0, 0, 0.5 * dt, not cached)
+            p1 = self._evaluate(RK_XS, base_half, 1, 0.5 * dt)
+            p2 = self._evaluate(RK_XS, base_half, 2, dt)
+            p3 = self._evaluate(RK_XS, base1, 3, -1.0)
+            rk_finish(rk, dt)
+            work = dt / 6.0 * (p0 + 2.0 * p1 + 2.0 * p2 + p3)
+        st = self.state
+        tree_state_rk(rk, RK_X, base1, self._cf, self._ci, st.ws)
+        q1, v1 = st.q.copy(), st.v.copy()
+        self._last = (q1, v1, rk[RK_V:RK_XS].copy())
+        self._last_base = base1
+        return q1, v1, work
+
+
+def _rigid_follow(base_pose: np.ndarray, base_twist: np.ndarray, relative: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
+    """Platform pose and twist when the legs are clamped: a rigid body moving with the base (poses ``(6,)``)."""
+    R_B = rotation_matrix(base_pose[3:])
+    t_B = base_pose[:3]
     R = R_B @ relative.rotation
     t = t_B + R_B @ relative.translation
-    w_B = base_sample.twist[0, 3:]
-    v = base_sample.twist[0, :3] + cross(w_B, t - t_B)
+    w_B = base_twist[3:]
+    v = base_twist[:3] + cross(w_B, t - t_B)
     return np.concatenate([t, cardan_angles(R)]), np.concatenate([v, w_B])
 
 
@@ -414,6 +609,8 @@ def simulate(
         on_limit: ``"raise"`` (``WorkspaceError`` with ``.result``) or ``"stop"`` (return with an event).
         progress: called with the fraction done, now and then.
         reference_lead: give the controller the reference this far ahead [s] (with a delay predictor).
+
+    The reference and the base are sampled on the control grid once, vectorised, before the loop.
     """
     reference = reference if reference is not None else FixedPose(plant.design.home_pose)
     base = base if base is not None else FixedPose(np.zeros(6))
@@ -426,65 +623,64 @@ def simulate(
         raise InputError(f"on_limit: expected 'raise' or 'stop', got {on_limit!r}")
     n = round(duration * rate)
     plant.prepare_base(base, duration)
-    channels = ("pose", "twist", "reference", "base_pose", "base_twist", "base_acc", "b", "u")
-    rec = {k: np.zeros((n + 1, 6)) for k in channels}
     t_rec = np.arange(n + 1) * Tc
+    bs = base.sample(t_rec)
+    rs = reference.sample(t_rec)
+    rl = rs if reference_lead == 0.0 else reference.sample(t_rec + reference_lead)
+    rec = {k: np.zeros((n + 1, 6)) for k in ("pose", "twist", "b", "u")}
+    rec["reference"], rec["base_pose"] = rs.pose.copy(), bs.pose.copy()
+    rec["base_twist"], rec["base_acc"] = bs.twist.copy(), bs.acceleration.copy()
     closure = np.zeros(n + 1)
     energy = np.zeros(n + 1)
     work = np.zeros(n + 1)
     controlled = np.zeros(n + 1, dtype=bool)
     events: list[str] = []
 
-    ref0 = reference.sample(0.0)
-    relative = pin.SE3(rotation_matrix(ref0.pose[0, 3:]), ref0.pose[0, :3].copy())  # clamped pose in {B}
+    relative = pin.SE3(rotation_matrix(rs.pose[0, 3:]), rs.pose[0, :3].copy())  # clamped pose in {B}
     q = v = None
     pending = [np.zeros(6)] * delay_samples
     stop_error: Exception | None = None
     W = 0.0
     last = n
+    started = False
     for k in range(n + 1):
         t = k * Tc
-        bs = base.sample(t)
-        rs = reference.sample(t)
         clamped = t < clamp_until
         if clamped:
-            pose, twist = _rigid_follow(bs, relative)
+            pose, twist = _rigid_follow(bs.pose[k], bs.twist[k], relative)
             u = np.zeros(6)
         else:
             if q is None:
                 if clamp_until > 0.0:
-                    pose0, twist0 = _rigid_follow(bs, relative)
+                    pose0, twist0 = _rigid_follow(bs.pose[k], bs.twist[k], relative)
                 else:
-                    pose0, twist0 = rs.pose[0], rs.twist[0]
+                    pose0, twist0 = rs.pose[k], rs.twist[k]
                 q, v = plant.initial_state(pose0, twist0, base, t)
             pose, twist = plant.platform_state(q, v)
-        if not clamped:
-            true = Measurement(t, pose, twist, bs.pose[0], bs.twist[0], bs.acceleration[0])
+            # Built unchecked: the plant's state is checked finite every step, the motions' samples on creation.
+            true = Measurement.unchecked(t, pose, twist, bs.pose[k], bs.twist[k], bs.acceleration[k])
             meas = sensors(true) if sensors is not None else true
-            rl = rs if reference_lead == 0.0 else reference.sample(t + reference_lead)
-            ref = Reference(rl.pose[0], rl.twist[0], rl.acceleration[0])
+            ref = Reference.unchecked(rl.pose[k], rl.twist[k], rl.acceleration[k])
             u_new = controller.update(meas, ref) if controller is not None else np.zeros(6)
             pending.append(np.asarray(u_new, dtype=float))
             u = pending.pop(0)
             if plant.saturation is not None:
                 u = np.clip(u, -plant.saturation, plant.saturation)
-        rec["pose"][k], rec["twist"][k], rec["reference"][k] = pose, twist, rs.pose[0]
-        rec["base_pose"][k], rec["base_twist"][k], rec["base_acc"][k] = bs.pose[0], bs.twist[0], bs.acceleration[0]
-        rec["u"][k] = u
+        rec["pose"][k], rec["twist"][k], rec["u"][k] = pose, twist, u
         controlled[k] = not clamped
-        if not np.all(np.isfinite(u)):
+        if not np.isfinite(u @ u):
             res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
             raise SimulationError(f"the controller returned non-finite servo moments at t = {t:.6f} s: {u}", res)
         if clamped:
-            rec["b"][k] = inverse_kinematics(plant.design, pose, bs.pose[0]).b
+            rec["b"][k] = inverse_kinematics(plant.design, pose, bs.pose[k]).b
         else:
             rec["b"][k] = plant.leg_lengths(q)
             closure[k] = plant.closure_error(q)
-            T, U = plant.model.energy(q, v)
-            if not controlled[:k].any():
+            if not started:
                 W = 0.0  # the energy account starts when the dynamics do
-            energy[k], work[k] = T + U, W
-            limit = plant.check_limits(q, pose, bs.pose[0])
+                started = True
+            energy[k], work[k] = plant.energy(q, v), W
+            limit = plant.check_limits(q, pose, bs.pose[k])
             if limit is None and closure[k] > plant.closure_tolerance:
                 limit = SimulationError(f"loop-closure error {closure[k]:.3e} m > {plant.closure_tolerance:.1e} m")
             if limit is not None:
@@ -499,7 +695,7 @@ def simulate(
                 q, v, dW = plant.step(q, v, t + j * plant.dt, u, base)
                 W += dW
                 t_step = t + (j + 1) * plant.dt
-                if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+                if not (np.isfinite(q @ q) and np.isfinite(v @ v)):
                     res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
                     raise SimulationError(f"non-finite state at t = {t_step:.6f} s", res)
                 limit = plant.check_joint_limits(q)  # every step; the closure and cone angles per sample
@@ -512,7 +708,7 @@ def simulate(
                     rec["base_pose"][last], rec["base_twist"][last] = bs2.pose[0], bs2.twist[0]
                     rec["base_acc"][last], rec["u"][last] = bs2.acceleration[0], u
                     rec["b"][last], closure[last] = plant.leg_lengths(q), plant.closure_error(q)
-                    energy[last], work[last], controlled[last] = sum(plant.model.energy(q, v)), W, True
+                    energy[last], work[last], controlled[last] = plant.energy(q, v), W, True
                     events.append(f"t = {t_step:.4f} s: {limit}")
                     stop_error = limit
                     break
@@ -539,7 +735,8 @@ def _result(rec, t_rec, closure, energy, work, controlled, events, last, plant, 
         "dt": plant.dt,
         "integrator": plant.integrator,
         "plant_spindle": plant.model.spindle,
-        "baumgarte": list(plant.baumgarte),
+        "formulation": plant.formulation,
+        "baumgarte": list(plant.baumgarte) if plant.formulation == "tree" else None,
         "saturation": plant.saturation,
         "controller": None if controller is None else controller.name,
         "controller_model": None if controller is None else controller.internal.name,

@@ -56,8 +56,9 @@ class StudyConfig:
         border_displacement: base excitation at the border of the lower platform [m] (about alpha and beta).
         f_max: the noise band's upper edge [Hz]; seed: the noise seed.
         circle_radius [m], circle_period [s], circle_ramp [s]: study 2's reference.
-        rate: control rate [Hz]; bandwidth: PD bandwidth [Hz]; plant_dt: plant step [s] (default: a quarter of
-            the control period, at most 2.5e-4 s).
+        rate: control rate [Hz]; bandwidth: PD bandwidth [Hz]; plant_dt: plant step [s] (default: the control
+            period, at most 1e-3 s: RK4 on the plant's reduced formulation, whose error at 1 ms is far below the
+            smallest reported motion; the ladder's numerical floor measures it).
         model: ``"full"`` or ``"reduced"`` internal model; payload_mass_error: relative error of the
             controller's payload mass (0.1 = +10 %).
         delay_samples: a computation (or measurement) delay in control samples.
@@ -100,7 +101,7 @@ class StudyConfig:
         if self.plant_dt is not None:
             return self.plant_dt
         period = 1.0 / self.rate
-        return period / max(1, math.ceil(period / 2.5e-4 - 1e-9))
+        return period / max(1, math.ceil(period / 1e-3 - 1e-9))
 
 
 def base_motion(config: StudyConfig, radius: float) -> BandLimitedNoise:

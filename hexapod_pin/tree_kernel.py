@@ -330,13 +330,371 @@ def add_body_velocity_terms(R, com, theta_O, mass, twist, out) -> None:
     out[5] += c2
 
 
+@njit(cache=True)
+def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, A, out) -> None:
+    """Forward dynamics in platform coordinates for one sample, with the powers of the servos and of the base.
+
+    ``M A = J_p^T F - S_P^T h_t`` with ``M = S_P^T M_t S_P`` and ``h_t = rnea(q, v, c + S_B A_B)`` (everything but
+    the platform acceleration). Writes ``A (6,)`` ``[t_ddot; omega_dot]`` in {I} and ``out (2,)``: the servo power
+    ``F . b_dot`` and the base power ``V_B . (S_B^T tau + J_B^T F)`` [W], where ``tau = h_t + M_t S_P A`` is the
+    tree's generalised force and ``S_B^T tau + J_B^T F`` the base's share of it (what drives the prescribed base).
+    """
+    S_Pt = S_P.T
+    MS = np.dot(M_t, S_P)
+    M = np.dot(S_Pt, MS)
+    rhs = np.dot(J_p.T, F) - np.dot(S_Pt, h_t)
+    A[:] = np.linalg.solve(M, rhs)
+    p_servo = 0.0
+    for i in range(6):
+        p_servo += F[i] * legs[i, LEG_B_DOT]
+    tau = h_t + np.dot(MS, A)
+    f_B = np.dot(S_B.T, tau) + np.dot(J_B.T, F)
+    out[0] = p_servo
+    out[1] = np.dot(V_B, f_B)
+
+
+@njit(cache=True)
+def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
+    """``R (3, 3)`` of the unit quaternion ``x[k:k+4] = (qx, qy, qz, qw)``."""
+    qx, qy, qz, qw = x[k], x[k + 1], x[k + 2], x[k + 3]
+    R[0, 0] = 1.0 - 2.0 * (qy * qy + qz * qz)
+    R[0, 1] = 2.0 * (qx * qy - qz * qw)
+    R[0, 2] = 2.0 * (qx * qz + qy * qw)
+    R[1, 0] = 2.0 * (qx * qy + qz * qw)
+    R[1, 1] = 1.0 - 2.0 * (qx * qx + qz * qz)
+    R[1, 2] = 2.0 * (qy * qz - qx * qw)
+    R[2, 0] = 2.0 * (qx * qz - qy * qw)
+    R[2, 1] = 2.0 * (qy * qz + qx * qw)
+    R[2, 2] = 1.0 - 2.0 * (qx * qx + qy * qy)
+
+
+@njit(cache=True)
+def platform_rate(x: np.ndarray, V: np.ndarray, out: np.ndarray) -> None:
+    """Rate of the platform coordinates ``x = [t (3), quaternion (4)]`` for the twist ``V`` in {I}: ``out (7,)``.
+
+    ``t_dot = V[:3]``; the quaternion's rate for an angular velocity ``omega`` in {I} is ``1/2 [omega; 0] (x) q``.
+    """
+    qx, qy, qz, qw = x[3], x[4], x[5], x[6]
+    ox, oy, oz = V[3], V[4], V[5]
+    out[0], out[1], out[2] = V[0], V[1], V[2]
+    out[3] = 0.5 * (ox * qw + oy * qz - oz * qy)
+    out[4] = 0.5 * (oy * qw + oz * qx - ox * qz)
+    out[5] = 0.5 * (oz * qw + ox * qy - oy * qx)
+    out[6] = -0.5 * (ox * qx + oy * qy + oz * qz)
+
+
+@njit(cache=True)
+def advance_pose(x: np.ndarray, V: np.ndarray, dt: float, out: np.ndarray) -> None:
+    """``out = [t + dt V[:3], exp(dt omega) q]``: one exact rotation step for a constant angular velocity in {I}."""
+    ox, oy, oz = V[3] * dt, V[4] * dt, V[5] * dt
+    th = math.sqrt(ox * ox + oy * oy + oz * oz)
+    if th < 1e-8:
+        c, s = 1.0 - th * th / 8.0, 0.5 - th * th / 48.0
+    else:
+        c, s = math.cos(0.5 * th), math.sin(0.5 * th) / th
+    ex, ey, ez, ew = s * ox, s * oy, s * oz, c  # the step's rotation, applied on the left ({I} side)
+    qx, qy, qz, qw = x[3], x[4], x[5], x[6]
+    out[0], out[1], out[2] = x[0] + dt * V[0], x[1] + dt * V[1], x[2] + dt * V[2]
+    out[3] = ew * qx + ex * qw + ey * qz - ez * qy
+    out[4] = ew * qy + ey * qw + ez * qx - ex * qz
+    out[5] = ew * qz + ez * qw + ex * qy - ey * qx
+    out[6] = ew * qw - ex * qx - ey * qy - ez * qz
+    n = math.sqrt(out[3] ** 2 + out[4] ** 2 + out[5] ** 2 + out[6] ** 2)
+    for i in range(3, 7):
+        out[i] /= n
+
+
+@njit(cache=True)
+def cardan_from_rotation(R: np.ndarray, pose: np.ndarray) -> float:
+    """Cardan angles of ``R`` into ``pose[3:6]`` (as :func:`hexapod_pin.rotations.cardan_angles`); returns
+    ``cos(beta)`` so that the caller can refuse the singularity at ``beta = +-90 deg``."""
+    cb = math.hypot(R[0, 0], R[0, 1])
+    pose[3] = math.atan2(-R[1, 2], R[2, 2])
+    pose[4] = math.atan2(R[0, 2], cb)
+    pose[5] = math.atan2(-R[0, 1], R[0, 0])
+    return cb
+
+
+@njit(cache=True)
+def servo_moments(J_p: np.ndarray, rhs: np.ndarray, pitch: float) -> np.ndarray:
+    """``P J_p^-T rhs`` ``(6,)``: the spindle moments [N m] for the platform force ``rhs = J_p^T F``."""
+    return pitch * np.linalg.solve(J_p.T.copy(), rhs)
+
+
+@njit(cache=True)
+def closure_error(
+    q, platform_anchors, base_anchors, R_BU, leg_length_min, stroke_scale, helical, leg_q, pq, bq
+) -> float:
+    """The largest tip-anchor distance [m] of a tree configuration ``q`` by the tree's own forward kinematics.
+
+    The tip of leg ``i`` is ``t_B + R_B (u_i + R_BU_i Rx(theta1) Ry(theta2) [0, 0, b])`` (the U-joint, then the
+    stroke along the leg axis; ``b = b_min + P phi`` for the helical coordinate), the anchor ``t + R o_i``; the
+    base is at {I} when ``bq < 0``. This is the forward map of the joint coordinates, independent of the
+    closed-form inverse that produced them (a test checks it against Pinocchio's forward kinematics).
+    """
+    R = np.empty((3, 3))
+    R_B = np.eye(3)
+    quaternion_to_rotation(q, pq + 3, R)
+    tBx, tBy, tBz = 0.0, 0.0, 0.0
+    if bq >= 0:
+        quaternion_to_rotation(q, bq + 3, R_B)
+        tBx, tBy, tBz = q[bq], q[bq + 1], q[bq + 2]
+    worst = 0.0
+    for i in range(6):
+        th1, th2 = q[leg_q[i, 0]], q[leg_q[i, 1]]
+        c = q[leg_q[i, 2]]
+        b = leg_length_min + c / stroke_scale if helical else c
+        c1, s1, c2, s2 = math.cos(th1), math.sin(th1), math.cos(th2), math.sin(th2)
+        # Rx(th1) Ry(th2) e_z = (s2, -s1 c2, c1 c2)
+        lx, ly, lz = b * s2, -b * s1 * c2, b * c1 * c2
+        px = base_anchors[i, 0] + R_BU[i, 0, 0] * lx + R_BU[i, 0, 1] * ly + R_BU[i, 0, 2] * lz
+        py = base_anchors[i, 1] + R_BU[i, 1, 0] * lx + R_BU[i, 1, 1] * ly + R_BU[i, 1, 2] * lz
+        pz = base_anchors[i, 2] + R_BU[i, 2, 0] * lx + R_BU[i, 2, 1] * ly + R_BU[i, 2, 2] * lz
+        ox, oy, oz = platform_anchors[i, 0], platform_anchors[i, 1], platform_anchors[i, 2]
+        dx = tBx + R_B[0, 0] * px + R_B[0, 1] * py + R_B[0, 2] * pz - q[pq] - R[0, 0] * ox - R[0, 1] * oy - R[0, 2] * oz
+        dy = (
+            tBy
+            + R_B[1, 0] * px
+            + R_B[1, 1] * py
+            + R_B[1, 2] * pz
+            - q[pq + 1]
+            - R[1, 0] * ox
+            - R[1, 1] * oy
+            - R[1, 2] * oz
+        )
+        dz = (
+            tBz
+            + R_B[2, 0] * px
+            + R_B[2, 1] * py
+            + R_B[2, 2] * pz
+            - q[pq + 2]
+            - R[2, 0] * ox
+            - R[2, 1] * oy
+            - R[2, 2] * oz
+        )
+        worst = max(worst, math.sqrt(dx * dx + dy * dy + dz * dz))
+    return worst
+
+
+@njit(cache=True)
+def rk4_stage(x, V, kx, kv, h, xs, Vs) -> None:
+    """An RK4 stage state: ``xs = x + h kx`` (quaternion renormalised), ``Vs = V + h kv``."""
+    for i in range(7):
+        xs[i] = x[i] + h * kx[i]
+    n = math.sqrt(xs[3] ** 2 + xs[4] ** 2 + xs[5] ** 2 + xs[6] ** 2)
+    for i in range(3, 7):
+        xs[i] /= n
+    for i in range(6):
+        Vs[i] = V[i] + h * kv[i]
+
+
+@njit(cache=True)
+def rk4_combine(x, V, kx, kv, dt, x1, V1) -> None:
+    """``x1 = x + dt/6 (k1 + 2 k2 + 2 k3 + k4)`` (quaternion renormalised), the same for ``V1``; ``kx (4, 7)``,
+    ``kv (4, 6)``."""
+    h = dt / 6.0
+    for i in range(7):
+        x1[i] = x[i] + h * (kx[0, i] + 2.0 * kx[1, i] + 2.0 * kx[2, i] + kx[3, i])
+    n = math.sqrt(x1[3] ** 2 + x1[4] ** 2 + x1[5] ** 2 + x1[6] ** 2)
+    for i in range(3, 7):
+        x1[i] /= n
+    for i in range(6):
+        V1[i] = V[i] + h * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
+
+
+@njit(cache=True)
+def within_limits(legs, b_min, b_max, u_limit, spherical_limit) -> bool:
+    """Whether every leg of the kernel's ``legs (6, 5)`` is inside its stroke, U-joint and spherical limits."""
+    for i in range(6):
+        b = legs[i, LEG_B]
+        if b < b_min or b > b_max:
+            return False
+        if abs(legs[i, LEG_THETA1]) > u_limit or abs(legs[i, LEG_THETA2]) > u_limit:
+            return False
+        if legs[i, LEG_SPHERICAL] > spherical_limit:
+            return False
+    return True
+
+
+# ---------------------------------------------------------------------------------------------- packed entry points
+# A numba call costs about 85 ns per argument; the real-time loops call the kernel a few times per step, so their
+# entry points take the design and tree constants packed into two arrays and every output in one workspace:
+#   cf (float): platform anchors (18), base anchors (18), R_BU (54), spherical axes (18), b_min, stroke scale;
+#   ci (int):   leg_q (18), leg_v (18), pq, pv, bq, bv, helical, nq, nv;
+#   ws (float): q (nq), v, a (nv), S_P, S_B (nv x 6), J_p, J_B (36), legs (30), R, R_B (9 each);
+#   base (float, 24): R_B (9, row-major), t_B (3), V_B (6), A_B (6), all in {I};
+#   rk (float): x (7), V (6), xs (7), Vs (6), kx (4 x 7), kv (4 x 6), power (2), F (6): an RK4 step's state.
+CF_SIZE, CI_SIZE, BASE_SIZE = 110, 43, 24
+RK_X, RK_V, RK_XS, RK_VS, RK_KX, RK_KV, RK_POWER, RK_F, RK_SIZE = 0, 7, 13, 20, 26, 54, 78, 80, 86
+
+
+@njit(cache=True)
+def workspace_offsets(nq: int, nv: int) -> tuple:
+    """Start of each block of ``ws``: q, v, a, S_P, S_B, J_p, J_B, legs, R, R_B, and the total size."""
+    o_v = nq
+    o_a = o_v + nv
+    o_sp = o_a + nv
+    o_sb = o_sp + 6 * nv
+    o_jp = o_sb + 6 * nv
+    o_jb = o_jp + 36
+    o_legs = o_jb + 36
+    o_r = o_legs + 6 * LEG_COLUMNS
+    o_rb = o_r + 9
+    return 0, o_v, o_a, o_sp, o_sb, o_jp, o_jb, o_legs, o_r, o_rb, o_rb + 9
+
+
+@njit(cache=True)
+def _packed_call(R, t, V, A, R_B, t_B, V_B, A_B, cf, ci, ws) -> None:
+    tree_state(
+        R, t, V, A, R_B, t_B, V_B, A_B, cf[0:18].reshape((6, 3)), cf[18:36].reshape((6, 3)),
+        cf[36:90].reshape((6, 3, 3)), cf[90:108].reshape((6, 3)), cf[108], cf[109], ci[40] != 0,
+        ci[0:18].reshape((6, 3)), ci[18:36].reshape((6, 3)), ci[36], ci[37], ci[38], ci[39],
+        *_views(ws, ci[41], ci[42]),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def tree_state_poses(pose, V, A, base_pose, V_B, A_B, cf, ci, ws) -> None:
+    """:func:`tree_state` from Cardan poses ``(6,)`` of the platform and the base (``ws`` also keeps R, R_B)."""
+    _, _, _, _, _, _, _, _, o_r, o_rb, _ = workspace_offsets(ci[41], ci[42])
+    R = ws[o_r : o_r + 9].reshape((3, 3))
+    R_B = ws[o_rb : o_rb + 9].reshape((3, 3))
+    rotation_from_cardan(pose[3:], R)
+    rotation_from_cardan(base_pose[3:], R_B)
+    _packed_call(R, pose[:3], V, A, R_B, base_pose[:3], V_B, A_B, cf, ci, ws)
+
+
+@njit(cache=True)
+def tree_state_rk(rk, at, base, cf, ci, ws) -> None:
+    """:func:`tree_state` at an RK4 state of ``rk`` (``at = RK_X`` or ``RK_XS``; its twist follows it), with zero
+    platform acceleration (``a`` is the drift plus ``S_B A_B``) and the base from ``base (24,)``."""
+    _, _, _, _, _, _, _, _, o_r, _, _ = workspace_offsets(ci[41], ci[42])
+    R = ws[o_r : o_r + 9].reshape((3, 3))
+    quaternion_to_rotation(rk, at + 3, R)
+    _packed_call(
+        R, rk[at:at + 3], rk[at + 7:at + 13], np.zeros(6), base[0:9].reshape((3, 3)), base[9:12], base[12:18],
+        base[18:24], cf, ci, ws,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _views(ws, nq, nv):
+    o_q, o_v, o_a, o_sp, o_sb, o_jp, o_jb, o_legs, o_r, _, _ = workspace_offsets(nq, nv)
+    return (
+        ws[o_q:o_v], ws[o_v:o_a], ws[o_a:o_sp], ws[o_sp:o_sb].reshape((nv, 6)), ws[o_sb:o_jp].reshape((nv, 6)),
+        ws[o_jp:o_jb].reshape((6, 6)), ws[o_jb:o_legs].reshape((6, 6)), ws[o_legs:o_r].reshape((6, LEG_COLUMNS)),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def rk_rates(rk, i, h_next, M_t, h_t, base, ci, ws) -> None:
+    """Stage ``i``'s rates from the tree terms at ``rk``'s stage state: ``kv[i] = A``, ``kx[i]`` the platform
+    coordinates' rate, the powers into ``rk``'s power; then, if ``h_next >= 0``, the next stage state
+    ``xs, Vs = x + h_next kx[i], V + h_next kv[i]``."""
+    _, _, _, S_P, S_B, J_p, J_B, legs = _views(ws, ci[41], ci[42])
+    kx = rk[RK_KX + 7 * i : RK_KX + 7 * i + 7]
+    kv = rk[RK_KV + 6 * i : RK_KV + 6 * i + 6]
+    xs, Vs = rk[RK_XS:RK_VS], rk[RK_VS:RK_KX]
+    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_SIZE], base[12:18], kv, rk[RK_POWER:RK_F])
+    platform_rate(xs, Vs, kx)
+    if h_next >= 0.0:
+        rk4_stage(rk[RK_X:RK_V], rk[RK_V:RK_XS], kx, kv, h_next, xs, Vs)
+
+
+@njit(cache=True)
+def rk_finish(rk, dt) -> None:
+    """``x, V`` of ``rk`` advanced by the RK4 combination of its four stages."""
+    x1, V1 = np.empty(7), np.empty(6)
+    rk4_combine(rk[RK_X:RK_V], rk[RK_V:RK_XS], rk[RK_KX:RK_KV].reshape((4, 7)), rk[RK_KV:RK_POWER].reshape((4, 6)),
+                dt, x1, V1)  # fmt: skip
+    rk[RK_X:RK_V] = x1
+    rk[RK_V:RK_XS] = V1
+
+
+@njit(cache=True)
+def rk_euler(rk, dt) -> None:
+    """Semi-implicit Euler from ``rk``'s stage 0: ``V += dt A``, then the pose with the new twist."""
+    V = rk[RK_V:RK_XS]
+    for i in range(6):
+        V[i] += dt * rk[RK_KV + i]
+    x1 = np.empty(7)
+    advance_pose(rk[RK_X:RK_V], V, dt, x1)
+    rk[RK_X:RK_V] = x1
+
+
+@njit(cache=True)
+def log3(R: np.ndarray, out: np.ndarray, k: int) -> None:
+    """The rotation vector of ``R`` into ``out[k:k+3]`` (as ``pin.log3``; a test compares them up to pi).
+
+    ``theta = atan2(|vee(R - R^T)| / 2, (tr R - 1) / 2)``; ``w = theta / (2 sin theta) vee(R - R^T)``, with the
+    series near 0 and, near pi, the axis from the symmetric part ``(R + R^T) / 2 - cos(theta) I =
+    (1 - cos(theta)) a a^T`` (its largest diagonal entry) and the sign from ``vee(R - R^T)``.
+    """
+    vx, vy, vz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
+    th = math.atan2(s, c)
+    if th < 1e-4:
+        f = 0.5 * (1.0 + th * th / 6.0)
+        out[k], out[k + 1], out[k + 2] = f * vx, f * vy, f * vz
+    elif th < math.pi - 1e-3:
+        f = 0.5 * th / s
+        out[k], out[k + 1], out[k + 2] = f * vx, f * vy, f * vz
+    else:
+        d = 1.0 - c
+        j = 0
+        if R[1, 1] > R[j, j]:
+            j = 1
+        if R[2, 2] > R[j, j]:
+            j = 2
+        ajj = math.sqrt(max((R[j, j] - c) / d, 0.0))
+        a = np.empty(3)
+        for i in range(3):
+            a[i] = ajj if i == j else 0.5 * (R[i, j] + R[j, i]) / (d * ajj)
+        if a[0] * vx + a[1] * vy + a[2] * vz < 0.0:
+            a = -a
+        out[k], out[k + 1], out[k + 2] = th * a[0], th * a[1], th * a[2]
+
+
+@njit(cache=True)
+def pd_command(ref_pose, ref_twist, ref_acc, pose, twist, K_P, K_D, out) -> None:
+    """``out = A_ref + K_D (V_ref - V) + K_P e`` (eq. 5), ``e = [t_ref - t; log(R_ref R^T)]`` in {I}."""
+    R_ref, R = np.empty((3, 3)), np.empty((3, 3))
+    rotation_from_cardan(ref_pose[3:], R_ref)
+    rotation_from_cardan(pose[3:], R)
+    e = np.empty(6)
+    for i in range(3):
+        e[i] = ref_pose[i] - pose[i]
+    log3(np.dot(R_ref, R.T), e, 3)
+    for i in range(6):
+        out[i] = ref_acc[i] + K_D[i] * (ref_twist[i] - twist[i]) + K_P[i] * e[i]
+
+
 __all__ = [
     "LEG_COLUMNS",
     "add_body_velocity_terms",
+    "advance_pose",
+    "cardan_from_rotation",
+    "closure_error",
+    "log3",
+    "pd_command",
+    "platform_rate",
     "platform_terms",
     "platform_terms_batch",
     "project",
+    "quaternion_to_rotation",
+    "reduced_acceleration",
+    "rk4_combine",
+    "rk4_stage",
+    "rk_euler",
+    "rk_finish",
+    "rk_rates",
     "rotation_from_cardan",
+    "servo_moments",
     "tree_state",
     "tree_state_batch",
+    "tree_state_poses",
+    "tree_state_rk",
+    "within_limits",
+    "workspace_offsets",
 ]

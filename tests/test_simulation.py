@@ -44,6 +44,12 @@ PLANT_ONLY_CHANGE = 0.1
 START_TOL = 1e-12
 #: The issue's bound on the loop-closure error over 2 s at dt = 1e-3 (measured ~1e-9 m).
 CLOSURE_TOL = 1e-6
+#: The reduced formulation rebuilds the tree from the platform state at every step: round-off only.
+REDUCED_CLOSURE_TOL = 1e-14
+#: Reduced (RK4 at 1 ms) against tree formulation (RK4 at 0.25 ms, where its Baumgarte-limited error is about
+#: 1e-12 m; at 1 ms it is 1.3e-9 m) over 0.25 s of tracking under base noise: both are exact constrained
+#: dynamics, so what is left is integration error (measured 6e-12 m).
+FORMULATIONS_POSE_TOL = 1e-10
 #: Energy account E - E0 - W over the same run against the largest |W|: RK4 and the same-stage quadrature of the
 #: power are both fourth order; measured ~2e-9.
 ENERGY_ACCOUNT_RTOL = 1e-6
@@ -55,6 +61,10 @@ RK4_MIN_ORDER = 3.5
 #: Baumgarte gains independent of the step (double pole at 10 rad/s) for the RK4 order: the default gains scale
 #: with 1 / dt and make the scheme second order (see test_rk4_with_default_baumgarte_is_fourth_order).
 FIXED_BAUMGARTE = (1e2, 20.0)
+#: RK4 steps of the passive drift test [s]: coarse enough for a drift above round-off. The tree formulation's
+#: drift comes from its Baumgarte terms (2.8e-11 at 1e-2 s); the reduced one's from the slow passive motion
+#: alone (1e-15 at 1e-2 s, round-off), so it needs steps ten times coarser.
+RK4_STEPS = {"tree": (1e-2, 5e-3), "reduced": (0.1, 0.05)}
 #: The paper reports 42-59 dB; the perfect model does far better. 40 dB is the issue's bound.
 ISOLATION_MIN_DB = 40.0
 #: The switch-on transient (double pole at 2 pi 20 rad/s) decays as (1 + w t) e^(-w t): 5e-5 after 0.1 s.
@@ -208,11 +218,11 @@ def test_tracking_error_is_the_zero_order_hold(tracking_runs):
 # ---------------------------------------------------------------------------------------------- 2. closure, energy
 
 
-@pytest.fixture(scope="module")
-def closure_run(design, internal, study_noise) -> SimulationResult:
+@pytest.fixture(scope="module", params=["reduced", "tree"])
+def closure_run(request, design, internal, study_noise) -> SimulationResult:
     return _timed(
-        "closure dt=1e-3",
-        plant=Plant(design, dt=1e-3),
+        f"closure dt=1e-3 {request.param}",
+        plant=Plant(design, dt=1e-3, formulation=request.param),
         controller=StabilizationTracking(internal),
         duration=2.0,
         base=study_noise,
@@ -221,9 +231,31 @@ def closure_run(design, internal, study_noise) -> SimulationResult:
 
 def test_plant_closure_error_over_2_s_at_dt_1e_3(closure_run):
     r = closure_run
-    print(f"closure error over 2 s at dt = 1e-3 (stabilisation, base noise): max {r.closure_error.max():.1e} m")
+    form = r.info["formulation"]
+    print(f"closure error over 2 s at dt = 1e-3 ({form}; stabilisation, base noise): max {r.closure_error.max():.1e} m")
     assert len(r.t) == 2001 and not r.events
-    assert r.closure_error.max() <= CLOSURE_TOL
+    assert r.closure_error.max() <= (REDUCED_CLOSURE_TOL if form == "reduced" else CLOSURE_TOL)
+
+
+def test_reduced_and_tree_formulations_agree(design, internal, small_noise):
+    """The null-space (reduced) plant against the KKT (tree) plant: the same closed loop, two exact dynamics."""
+    ref = Circle(height=float(design.home_pose[2]), **CIRCLE)
+    runs = {
+        f: simulate(
+            Plant(design, dt=dt, formulation=f),
+            StabilizationTracking(internal),
+            duration=0.25,
+            reference=ref,
+            base=small_noise,
+        )
+        for f, dt in (("reduced", 1e-3), ("tree", 2.5e-4))
+    }
+    a, b = runs["reduced"], runs["tree"]
+    pose = float(np.max(np.abs(a.pose - b.pose)))
+    moments = float(np.max(np.abs(a.servo_moments - b.servo_moments)))
+    print(f"reduced vs tree plant, 0.25 s: pose {pose:.1e} m, servo moments {moments:.1e} N m")
+    assert pose <= FORMULATIONS_POSE_TOL
+    assert moments <= FORMULATIONS_POSE_TOL * 1e4  # the PD gains (K_P ~ 1.6e4 1/s^2) amplify pose differences
 
 
 def test_energy_account_closes_with_servo_and_base_work(closure_run):
@@ -235,14 +267,14 @@ def test_energy_account_closes_with_servo_and_base_work(closure_run):
     assert residual <= ENERGY_ACCOUNT_RTOL * scale
 
 
-def _passive_drift(design, integrator: str, dt: float, baumgarte=None) -> float:
+def _passive_drift(design, integrator: str, dt: float, baumgarte=None, formulation: str = "tree") -> float:
     """Max |E - E0 - W| / E0 over 2 s: zero moments, fixed base, gravity switched off, a small initial twist.
 
     Gravity is switched off after construction (``plant.model.model.gravity = 0``), else the passive platform
     falls onto its stroke limits. The controller is ``None`` (zero moments at 1 kHz) where the step divides 1 ms,
     a zero controller at the step's rate otherwise.
     """
-    plant = Plant(design, dt=dt, integrator=integrator, baumgarte=baumgarte)
+    plant = Plant(design, dt=dt, integrator=integrator, baumgarte=baumgarte, formulation=formulation)
     plant.model.model.gravity = pin.Motion.Zero()
     controller = None if dt <= 1e-3 else _Zero(InternalModel(design), rate=1.0 / dt)
     r = _timed(
@@ -259,37 +291,44 @@ def _passive_drift(design, integrator: str, dt: float, baumgarte=None) -> float:
 
 @pytest.fixture(scope="module")
 def passive_drifts(design) -> dict:
-    return {
-        ("euler", 1e-3): _passive_drift(design, "euler", 1e-3),
-        ("euler", 5e-4): _passive_drift(design, "euler", 5e-4),
-        ("rk4", 1e-2): _passive_drift(design, "rk4", 1e-2, FIXED_BAUMGARTE),
-        ("rk4", 5e-3): _passive_drift(design, "rk4", 5e-3, FIXED_BAUMGARTE),
-    }
+    out = {}
+    for f in ("tree", "reduced"):
+        gains = FIXED_BAUMGARTE if f == "tree" else None
+        out[f, "euler", 1e-3] = _passive_drift(design, "euler", 1e-3, formulation=f)
+        out[f, "euler", 5e-4] = _passive_drift(design, "euler", 5e-4, formulation=f)
+        for dt in RK4_STEPS[f]:
+            out[f, "rk4", dt] = _passive_drift(design, "rk4", dt, gains, formulation=f)
+    return out
 
 
-def test_passive_energy_drift_is_first_order_for_semi_implicit_euler(passive_drifts):
-    e1, e2 = passive_drifts["euler", 1e-3], passive_drifts["euler", 5e-4]
+@pytest.mark.parametrize("formulation", ["reduced", "tree"])
+def test_passive_energy_drift_is_first_order_for_semi_implicit_euler(passive_drifts, formulation):
+    e1, e2 = passive_drifts[formulation, "euler", 1e-3], passive_drifts[formulation, "euler", 5e-4]
     order = float(np.log2(e1 / e2))
-    print(f"semi-implicit Euler, passive, 2 s: drift {e1:.2e} (dt 1e-3), {e2:.2e} (5e-4): order {order:.2f}")
+    print(f"semi-implicit Euler ({formulation}), passive, 2 s: drift {e1:.2e} (dt 1e-3), {e2:.2e} (5e-4): "
+          f"order {order:.2f}")  # fmt: skip
     assert e1 <= ENERGY_DRIFT_MAX and e2 <= ENERGY_DRIFT_MAX
     assert EULER_ORDER[0] <= order <= EULER_ORDER[1]
 
 
-def test_passive_energy_drift_is_fourth_order_for_rk4(passive_drifts):
-    """With step-independent Baumgarte gains; the steps (1e-2, 5e-3 s) are coarse so that the drift is above
-    round-off (at 1e-3 s it is ~1e-13). The default step 2.5e-4 s is finer than every step measured here."""
-    e1, e2 = passive_drifts["rk4", 1e-2], passive_drifts["rk4", 5e-3]
+@pytest.mark.parametrize("formulation", ["reduced", "tree"])
+def test_passive_energy_drift_is_fourth_order_for_rk4(passive_drifts, formulation):
+    """The tree formulation with step-independent Baumgarte gains, the reduced one needs none; the steps are
+    coarse so that the drift is above round-off (RK4_STEPS)."""
+    h1, h2 = RK4_STEPS[formulation]
+    e1, e2 = passive_drifts[formulation, "rk4", h1], passive_drifts[formulation, "rk4", h2]
     order = float(np.log2(e1 / e2))
-    print(
-        f"RK4, Baumgarte {FIXED_BAUMGARTE}, passive, 2 s: drift {e1:.2e} (dt 1e-2), {e2:.2e} (5e-3): order {order:.2f}"
-    )
+    print(f"RK4 ({formulation}), passive, 2 s: drift {e1:.2e} (dt {h1:g}), {e2:.2e} ({h2:g}): order {order:.2f}")
     assert e1 <= ENERGY_DRIFT_MAX and e2 <= ENERGY_DRIFT_MAX
     assert order >= RK4_MIN_ORDER
 
 
 def test_rk4_with_default_baumgarte_is_fourth_order(design):
     # The default gains (a fixed double pole at 100 rad/s) allow steps up to 5e-3 s (sqrt(Kp) dt <= 0.5).
-    e1, e2 = _passive_drift(design, "rk4", 4e-3), _passive_drift(design, "rk4", 2e-3)
+    e1, e2 = (
+        _passive_drift(design, "rk4", 4e-3, formulation="tree"),
+        _passive_drift(design, "rk4", 2e-3, formulation="tree"),
+    )
     order = float(np.log2(e1 / e2))
     print(f"RK4, default Baumgarte, passive, 2 s: drift {e1:.2e} (dt 4e-3), {e2:.2e} (2e-3): order {order:.2f}")
     assert order >= RK4_MIN_ORDER
@@ -297,10 +336,14 @@ def test_rk4_with_default_baumgarte_is_fourth_order(design):
 
 def test_baumgarte_gains_too_stiff_for_the_step_are_refused(design):
     with pytest.raises(InputError, match="sqrt"):
-        Plant(design, dt=1e-3, baumgarte=(1e6, 0.0))  # sqrt(Kp) dt = 1 > 0.5
-    Plant(design, dt=1e-3, baumgarte=(2.5e5, 0.0))  # sqrt(Kp) dt = 0.5: the limit itself is allowed
+        Plant(design, dt=1e-3, formulation="tree", baumgarte=(1e6, 0.0))  # sqrt(Kp) dt = 1 > 0.5
+    Plant(design, dt=1e-3, formulation="tree", baumgarte=(2.5e5, 0.0))  # sqrt(Kp) dt = 0.5: allowed
     with pytest.raises(InputError):
-        Plant(design, dt=1e-3, baumgarte=(-1.0, 0.0))
+        Plant(design, dt=1e-3, formulation="tree", baumgarte=(-1.0, 0.0))
+    with pytest.raises(InputError, match="no drift"):  # the reduced formulation has nothing to stabilise
+        Plant(design, dt=1e-3, baumgarte=(1e4, 200.0))
+    with pytest.raises(InputError, match="formulation"):
+        Plant(design, formulation="kkt")
 
 
 # ---------------------------------------------------------------------------------------------- 3. determinism

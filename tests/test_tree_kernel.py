@@ -18,6 +18,8 @@ from hexapod_pin.tree_kernel import (
     LEG_THETA1,
     LEG_THETA2,
     _quaternion,
+    log3,
+    pd_command,
     rotation_from_cardan,
 )
 
@@ -137,9 +139,38 @@ def test_sample_dynamics_outputs_are_reused_buffers(design):
 def test_sample_state_refuses_wrong_shapes(design):
     st = HexapodModel(design).sample_state()
     z = np.zeros(6)
-    with pytest.raises(InputError, match="pose"):
+    with pytest.raises(InputError, match="expected shape"):
         st.update_pose(np.zeros(5), z, z)
-    with pytest.raises(InputError, match="platform state"):
+    with pytest.raises(InputError, match="expected shape"):
         st.update_pose(design.home_pose, np.zeros(7), z)
-    with pytest.raises(InputError, match="base state"):
+    with pytest.raises(InputError, match="expected shape"):
         st.update_pose(design.home_pose, z, z, np.zeros(6), np.zeros(3), z)
+    with pytest.raises(InputError, match="platform state"):
+        st.update(np.eye(3), np.zeros(3), np.zeros(7), z)
+
+
+def test_compiled_log3_matches_pinocchio_up_to_pi():
+    rng = np.random.default_rng(65)
+    out = np.empty(3)
+    vectors = [rng.normal(size=3) * s for s in (1e-9, 1e-5, 1e-3, 0.1, 1.0, 2.0, 3.0)]
+    vectors += [(np.pi - d) * a / np.linalg.norm(a) for d in (1e-2, 1e-3, 1e-4, 1e-6) for a in rng.normal(size=(3, 3))]
+    vectors += list(rng.uniform(-1.8, 1.8, (100, 3)))
+    for w in vectors:
+        R = pin.exp3(w)
+        log3(np.ascontiguousarray(R), out, 0)
+        ref = pin.log3(R)
+        assert np.max(np.abs(out - ref)) <= 1e-10 * max(1.0, np.linalg.norm(ref)), w
+
+
+def test_pd_command_equals_the_numpy_pose_error(design):
+    from hexapod_pin.control import pd_gains, pose_error
+
+    rng = np.random.default_rng(66)
+    g = pd_gains(20.0)
+    out = np.empty(6)
+    for _ in range(20):
+        ref, pose = design.home_pose + rng.normal(size=6) * 0.05, design.home_pose + rng.normal(size=6) * 0.05
+        Vr, V, Ar = rng.normal(size=(3, 6))
+        pd_command(ref, Vr, Ar, pose, V, g.K_P, g.K_D, out)
+        expected = Ar + g.K_D * (Vr - V) + g.K_P * pose_error(ref, pose)
+        assert np.max(np.abs(out - expected)) <= 1e-12 * np.max(np.abs(expected))
