@@ -4,15 +4,22 @@ Run: ``python benchmarks/bench_plant_mujoco.py [--dt 1e-3 2.5e-4] [--duration 3]
 [--out benchmarks/results]``. Needs MuJoCo (``pip install hexapod_pin[mujoco]``). Writes ``plant_mujoco.json`` and
 ``plant_mujoco.md`` (machine and package versions included).
 
+Our plant (exact helical spindle model, fixed base at rest) in both formulations of its constrained dynamics:
+the default ``formulation="reduced"`` (the loop closures solved exactly in closed form at every evaluation: a
+compiled tree state, one ``pin.crba``, one ``pin.rnea`` and the compiled platform rates) and
+``formulation="tree"`` (the tree's Baumgarte-stabilised KKT solve), against ``mujoco.mj_step`` on
+:func:`hexapod_pin.mjcf.mujoco_model` with the same ``dt`` (stiff: ``solref = 2 dt``, critically damped, maximum
+impedance; and MuJoCo's defaults).
+
 (a) Step time, side by side in the same process: ``Plant(design, dt, integrator="euler").step(q, v, t, u, base)``
-    (exact helical spindle model, fixed base at rest, Baumgarte-stabilised KKT solve) against ``mujoco.mj_step`` on
-    :func:`hexapod_pin.mjcf.mujoco_model` with the same ``dt`` and MuJoCo's semi-implicit Euler. Two more rows
-    locate the cost: one ``HexapodModel.constrained_dynamics`` + ``pin.integrate`` (the core of ``Plant.step``),
-    and ``pin.constraintDynamics`` + ``pin.integrate``
-    on the fixed-base helical model with the same Baumgarte gains (the same dynamics in one C++ call). Medians of
-    interleaved repeats (each the mean over ``--steps`` consecutive steps holding the home statics), so that load
-    changes on a busy machine hit all rows alike. A per-piece timing and a cProfile summary of ``Plant.step`` show
-    where its time goes.
+    (reduced, semi-implicit Euler: the row of the issue's targets, at most 1.5 times ``mj_step`` with MuJoCo's
+    semi-implicit Euler, with a loop-closure error at least 10 times smaller than MuJoCo's), the same with RK4 (four
+    evaluations; for information), the tree formulation with Euler and its default Baumgarte gains, and
+    ``pin.constraintDynamics`` + ``pin.integrate`` on the fixed-base helical model with the same gains (the tree
+    formulation's dynamics in one C++ call). Medians of interleaved repeats (each the mean over ``--steps``
+    consecutive steps holding the home statics), so that load changes on a busy machine hit all rows alike. A
+    per-piece timing of one reduced Euler step and a cProfile summary of reduced ``Plant.step`` calls show where
+    its time goes.
 (b) Accuracy over one trajectory from the home pose at rest, gravity on, against the exact reduced model: the
     platform-coordinate forward dynamics (:func:`hexapod_pin.forward_dynamics`, a 6-DOF ODE) integrated by
     scipy's DOP853 at ``rtol = 1e-11``. The open-loop hexapod is unstable about its statics (real eigenvalues up
@@ -26,10 +33,9 @@ Run: ``python benchmarks/bench_plant_mujoco.py [--dt 1e-3 2.5e-4] [--duration 3]
     same continuous closed-loop ODE as the reference. Reported: platform position and orientation error against
     the reference over time, and the loop-closure error (MuJoCo: distance between the connected sites; ours:
     ``HexapodModel.closure_error``), plus, for MuJoCo's equality spindle, the violation of the screw equality
-    as a stroke error ``|P (phi - phi0) - (b - b0)|``. Two variants of our plant show what the closure error
-    depends on: Baumgarte gains at the plant's step limit (``sqrt(Kp) dt = 0.5``, ``Kd = 2 sqrt(Kp)``; MuJoCo's
-    stiff ``solref = 2 dt`` is about that pole), and a post-step projection of the legs onto the closures from the
-    platform state (a demonstration in this script, not a feature of ``Plant``).
+    as a stroke error ``|P (phi - phi0) - (b - b0)|``. Our plant runs with Euler in the reduced formulation and in
+    the tree formulation, with its default Baumgarte gains and with gains at the step limit
+    (``sqrt(Kp) dt = 0.5``, ``Kd = 2 sqrt(Kp)``; MuJoCo's stiff ``solref = 2 dt`` is about that pole).
 """
 
 from __future__ import annotations
@@ -55,6 +61,7 @@ from hexapod_pin import FixedPose, HexapodDesign, HexapodModel, Plant, forward_d
 from hexapod_pin.kinematics import inverse_kinematics
 from hexapod_pin.rotations import omega_to_angle_rates, rotation_matrix
 from hexapod_pin.simulation import MAX_BAUMGARTE_STEP
+from hexapod_pin.tree_kernel import RK_X, rk_euler, rk_rates, tree_state_rk
 
 #: Leg spring-damper of the accuracy trajectory: about 3 Hz and 10 % damping with ~30 kg per leg.
 LEG_STIFFNESS = 1.0e4  # [N/m]
@@ -62,7 +69,7 @@ LEG_DAMPING = 1.0e2  # [N s/m]
 #: Sinusoidal servo-moment perturbation: amplitude [N m] and frequency [Hz]; leg i is shifted by i pi / 3.
 PERTURBATION = 0.3
 FREQUENCY = 1.5
-#: The issue's targets.
+#: The issue's targets (the reduced Euler step against MAIN_MJ's mj_step).
 TARGET_STEP_RATIO = 1.5  # ours / MuJoCo, at most
 TARGET_CLOSURE_RATIO = 10.0  # MuJoCo / ours, at least
 RECORD_PERIOD = 0.01  # [s]
@@ -119,18 +126,16 @@ def run_plant(
     duration: float,
     exc: Excitation,
     *,
+    formulation: str = "reduced",
     baumgarte: tuple[float, float] | None = None,
-    project: bool = False,
 ) -> dict:
     """Our plant, semi-implicit Euler: recorded times, poses and closure errors.
 
     Args:
-        baumgarte: the plant's ``(Kp, Kd)``; ``None`` for its default.
-        project: after each step, put the legs back on the closure manifold from the platform state (closed-form
-            inverse kinematics for the positions, ``K v = 0`` for the velocities: ``HexapodModel.tree_state``).
-            A demonstration of a post-step projection, not a feature of :class:`~hexapod_pin.Plant`.
+        formulation: the plant's ``"reduced"`` or ``"tree"`` formulation.
+        baumgarte: the tree formulation's ``(Kp, Kd)``; ``None`` for its default.
     """
-    plant = Plant(design, dt=dt, integrator="euler", baumgarte=baumgarte)
+    plant = Plant(design, dt=dt, integrator="euler", formulation=formulation, baumgarte=baumgarte)
     base = FixedPose(np.zeros(6))
     plant.prepare_base(base, duration)
     q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
@@ -138,7 +143,6 @@ def run_plant(
     every = max(1, round(RECORD_PERIOD / dt))
     stroke_v = plant.model.leg_v[:, 2]
     scale = plant.model.stroke_scale
-    zero = np.zeros(6)
     ts, poses, qs = [], [], []
     t0 = time.perf_counter()
     for k in range(n + 1):
@@ -150,10 +154,6 @@ def run_plant(
             break
         u = exc(k * dt, plant.leg_lengths(q), v[stroke_v] / scale)
         q, v, _ = plant.step(q, v, k * dt, u, base)
-        if project:
-            pose, twist = plant.platform_state(q, v)
-            st = plant.model.tree_state(pose, twist, zero)
-            q, v = st.q[0], st.v[0]
     wall = time.perf_counter() - t0
     closure = np.max(plant.model.closure_error(np.array(qs)), axis=1)
     return {"t": np.array(ts), "pose": np.array(poses), "closure": closure, "wall_s": wall}
@@ -240,19 +240,26 @@ def interleaved_step_times(steppers: dict, steps: int, repeats: int) -> dict:
     return {k: float(np.median(v)) for k, v in times.items()}
 
 
-def steppers(design: HexapodDesign, dt: float, steps: int, repeats: int, exc: Excitation) -> dict:
-    """Functions ``f(n)`` advancing each simulator by ``n`` steps, holding the home statics."""
-    import mujoco
+#: Step-time rows of our plant: name -> (integrator, formulation).
+STEP_REDUCED = "Plant.step euler (reduced)"
+PLANT_ROWS = {
+    STEP_REDUCED: ("euler", "reduced"),
+    "Plant.step rk4 (reduced)": ("rk4", "reduced"),
+    "Plant.step euler (tree)": ("euler", "tree"),
+}
+CONSTRAINT_DYNAMICS = "pin.constraintDynamics + integrate (fixed base)"
 
-    plant = Plant(design, dt=dt, integrator="euler")
+
+def plant_stepper(plant: Plant, steps: int, repeats: int, u0: np.ndarray):
+    """``f(n)`` advancing ``plant`` by ``n`` steps from the home statics, on its tabulated base grid."""
+    dt = plant.dt
     base = FixedPose(np.zeros(6))
     duration = dt * steps * (repeats + 2)
     plant.prepare_base(base, duration)
-    q0, v0 = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
+    q0, v0 = plant.initial_state(plant.design.home_pose, np.zeros(6), base, 0.0)
     state = [q0, v0, 0.0]
-    u0 = exc.u0
 
-    def ours(n: int) -> None:
+    def f(n: int) -> None:
         q, v, t = state
         if t + n * dt > duration:  # stay on the tabulated base grid
             t = 0.0
@@ -261,25 +268,23 @@ def steppers(design: HexapodDesign, dt: float, steps: int, repeats: int, exc: Ex
             t += dt
         state[:] = [q, v, t]
 
-    hm = plant.model
-    tau = hm._servo_torque_1(u0)
-    zero = np.zeros(6)
-    core = [q0, v0]
+    return f
 
-    def ours_core(n: int) -> None:
-        # The least a semi-implicit Euler step of this KKT route needs: one solve and pin.integrate (Plant.step
-        # also evaluates the dynamics at the new state for its work account, and sets the base coordinates).
-        q, v = core
-        for _ in range(n):
-            a, _, _ = hm.constrained_dynamics(q, v, tau, zero, plant.baumgarte)
-            v = v + dt * a
-            q = pin.integrate(hm.model, q, v * dt)
-        core[:] = [q, v]
 
-    # Pinocchio's constraintDynamics on the fixed-base helical model, with the plant's Baumgarte gains: the same
-    # dynamics (it matches constrained_dynamics to ~1e-11) through one C++ call.
+def steppers(design: HexapodDesign, dt: float, steps: int, repeats: int, exc: Excitation) -> dict:
+    """Functions ``f(n)`` advancing each simulator by ``n`` steps, holding the home statics."""
+    import mujoco
+
+    u0 = exc.u0
+    out = {
+        name: plant_stepper(Plant(design, dt=dt, integrator=integrator, formulation=formulation), steps, repeats, u0)
+        for name, (integrator, formulation) in PLANT_ROWS.items()
+    }
+
+    # Pinocchio's constraintDynamics on the fixed-base helical model, with the tree formulation's default
+    # Baumgarte gains: the same dynamics (it matches constrained_dynamics to ~1e-11) through one C++ call.
     fb = HexapodModel(design, spindle="helical", moving_base=False)
-    kp, kd = plant.baumgarte
+    kp, kd = Plant(design, dt=dt, formulation="tree").baumgarte
     for cm in fb.constraint_models:
         cm.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(kp, kd))
     pin.initConstraintDynamics(fb.model, fb.data, fb.constraint_models, fb.constraint_datas)
@@ -296,11 +301,7 @@ def steppers(design: HexapodDesign, dt: float, steps: int, repeats: int, exc: Ex
             q = pin.integrate(m, q, v * dt)
         fb_state[:] = [q, v]
 
-    out = {
-        "ours Plant.step euler": ours,
-        "ours one KKT solve + integrate": ours_core,
-        "pin.constraintDynamics + integrate (fixed base)": ours_cd,
-    }
+    out[CONSTRAINT_DYNAMICS] = ours_cd
     for case in MUJOCO_CASES:
         model = mjcf.mujoco_model(
             design, spindle=case["spindle"], integrator=case["integrator"], stiff=case["stiff"], timestep=dt
@@ -317,67 +318,83 @@ def steppers(design: HexapodDesign, dt: float, steps: int, repeats: int, exc: Ex
     return out
 
 
-def breakdown(design: HexapodDesign, exc: Excitation, calls: int, repeats: int) -> dict:
-    """Time [us] of each piece of one ``HexapodModel.constrained_dynamics`` call (the plant's model, home state).
+def _calls(g):
+    """``f(n)`` calling ``g()`` ``n`` times."""
 
-    cProfile charges Pinocchio's Boost.Python calls to their Python caller, so this measures them one by one.
+    def f(n: int) -> None:
+        for _ in range(n):
+            g()
+
+    return f
+
+
+def breakdown(design: HexapodDesign, dt: float, exc: Excitation, calls: int, repeats: int, profile: dict) -> dict:
+    """Time [us] of each piece of a reduced semi-implicit Euler ``Plant.step`` at the home statics, and of the tree
+    formulation's ``constrained_dynamics`` for comparison (interleaved medians of ``calls`` calls).
+
+    cProfile charges Pinocchio's Boost.Python calls to their Python caller, so this times them one by one. The
+    calls per step come from ``profile`` (:func:`profile_plant`: one ``crba`` and one ``rnea`` per ``_evaluate``).
+    Returns the rows ``{piece, calls_per_step, us}`` and their sum over the reduced step's pieces [us].
     """
-    plant = Plant(design, integrator="euler")
-    hm = plant.model
-    m, d = hm.model, hm.data
     base = FixedPose(np.zeros(6))
-    q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
-    v = v + 1e-3  # a generic velocity
-    tau = hm._servo_torque_1(exc.u0)
-    zero = np.zeros(hm.nv)
-    pin.computeAllTerms(m, d, q, v)
-    J = hm._kkt_jacobian.copy()
-    J[:18] = hm._closure_jacobian()
-    pin.forwardKinematics(m, d, q, v, zero)
-    drift = np.concatenate([hm._closure_acceleration(), np.zeros(J.shape[0] - 18)])
-
-    def kkt():
-        pin.computeAllTerms(m, d, q, v)
-        return pin.forwardDynamics(m, d, tau, J, drift)
-
-    pieces = {
-        "crba": lambda: pin.crba(m, d, q),
-        "rnea": lambda: pin.rnea(m, d, q, v, zero),
-        "computeAllTerms": lambda: pin.computeAllTerms(m, d, q, v),
-        "_closure_jacobian (12 getFrameJacobian)": hm._closure_jacobian,
-        "forwardKinematics (q, v, 0)": lambda: pin.forwardKinematics(m, d, q, v, zero),
-        "_closure_acceleration (12 getFrameClassicalAcceleration)": hm._closure_acceleration,
-        "_closure_vector": hm._closure_vector,
-        "computeAllTerms + pin.forwardDynamics (KKT, 24 constraint rows)": kkt,
-        "constrained_dynamics (all of the above + assembly)": lambda: hm.constrained_dynamics(
-            q, v, tau, np.zeros(6), plant.baumgarte
-        ),
-        "pin.integrate": lambda: pin.integrate(m, q, v * 1e-3),
-        "Plant.step euler (constrained_dynamics + integrate + base)": lambda: plant.step(q, v, 0.0, exc.u0, base),
-    }
+    # The pieces on their own plant's buffers, at the state of one step (all base rows are equal: fixed base).
+    plant = Plant(design, dt=dt, integrator="euler")
     plant.prepare_base(base, 1.0)
-    out = {}
-    for name, f in pieces.items():
-        f()
-        ts = []
-        for _ in range(repeats):
-            t = time.perf_counter()
-            for _ in range(calls):
-                f()
-            ts.append((time.perf_counter() - t) / calls)
-        out[name] = 1e6 * float(np.median(ts))
-    return out
+    q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
+    plant.step(q, v, 0.0, exc.u0, base)
+    red = plant._reduced
+    st, rk, cf, ci = red.state, red.rk, red._cf, red._ci
+    m, d = plant.model.model, plant.model.data
+    row = plant._base_at(base, 0.0)
+    tree_state_rk(rk, RK_X, row, cf, ci, st.ws)
+    M_t = pin.crba(m, d, st.q)
+    h = pin.rnea(m, d, st.q, st.v, st.a)
+    rk_scratch = rk.copy()  # rk_euler advances its buffer: time it on a copy
+
+    tree = Plant(design, dt=dt, integrator="euler", formulation="tree")
+    tq, tv = tree.initial_state(design.home_pose, np.zeros(6), base, 0.0)
+    tau = tree.model._servo_torque_1(exc.u0)
+    zero = np.zeros(6)
+    pieces = {  # name -> (the profiled function whose calls per step count it, or None; f(n))
+        "Plant._base_at (base row from the table)": ("_base_at", _calls(lambda: plant._base_at(base, 0.0))),
+        "tree_state_rk (compiled tree state)": (
+            "tree_state_rk",
+            _calls(lambda: tree_state_rk(rk, RK_X, row, cf, ci, st.ws)),
+        ),
+        "pin.crba": ("_evaluate", _calls(lambda: pin.crba(m, d, st.q))),
+        "pin.rnea": ("_evaluate", _calls(lambda: pin.rnea(m, d, st.q, st.v, st.a))),
+        "rk_rates (compiled platform acceleration and rates)": (
+            "rk_rates",
+            _calls(lambda: rk_rates(rk, 0, -1.0, M_t, h, row, ci, st.ws)),
+        ),
+        "rk_euler (compiled semi-implicit Euler update)": ("rk_euler", _calls(lambda: rk_euler(rk_scratch, dt))),
+        STEP_REDUCED: (None, plant_stepper(Plant(design, dt=dt, integrator="euler"), calls, repeats, exc.u0)),
+        "tree: HexapodModel.constrained_dynamics (KKT)": (
+            None,
+            _calls(lambda: tree.model.constrained_dynamics(tq, tv, tau, zero, tree.baumgarte)),
+        ),
+    }
+    times = interleaved_step_times({k: f for k, (_, f) in pieces.items()}, calls, repeats)
+    counts = profile["calls_per_step"]
+    rows = []
+    for name, (counted_as, _) in pieces.items():
+        n = sum(c for fn, c in counts.items() if fn.endswith(f"({counted_as})")) if counted_as else None
+        rows.append({"piece": name, "calls_per_step": n, "us": 1e6 * times[name]})
+    pieces_sum = sum(r["us"] * r["calls_per_step"] for r in rows if r["calls_per_step"])
+    return {"nv": plant.model.nv, "rows": rows, "reduced_step_pieces_sum_us": pieces_sum}
 
 
 def profile_plant(design: HexapodDesign, dt: float, steps: int, exc: Excitation, top: int = 12) -> dict:
+    """cProfile of ``steps`` consecutive reduced semi-implicit Euler ``Plant.step`` calls: the top self times, the
+    calls per step of every function, and the cumulative time per step of those of :mod:`hexapod_pin.simulation`."""
     plant = Plant(design, dt=dt, integrator="euler")
     base = FixedPose(np.zeros(6))
     plant.prepare_base(base, dt * (steps + 2))
     q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
-    plant.step(q, v, 0.0, exc.u0, base)
+    q, v, _ = plant.step(q, v, 0.0, exc.u0, base)
     prof = cProfile.Profile()
     prof.enable()
-    for k in range(steps):
+    for k in range(1, steps + 1):
         q, v, _ = plant.step(q, v, k * dt, exc.u0, base)
     prof.disable()
     st = pstats.Stats(prof, stream=io.StringIO())
@@ -395,27 +412,22 @@ def profile_plant(design: HexapodDesign, dt: float, steps: int, exc: Excitation,
             }
         )
     rows.sort(key=lambda r: -r["self_us_per_step"])
-    cum = {r["function"]: r for r in rows}
-
-    def cumulative(name: str) -> float:
-        hits = [r["cumulative_us_per_step"] for k, r in cum.items() if k.endswith(f"({name})")]
-        return max(hits) if hits else float("nan")
-
+    ours = sorted(
+        (r for r in rows if r["function"].startswith("simulation.py:")), key=lambda r: -r["cumulative_us_per_step"]
+    )
     return {
         "steps": steps,
         "total_us_per_step": 1e6 * total / steps,
         "top_self": rows[:top],
-        "cumulative_us_per_step": {
-            name: cumulative(name)
-            for name in ("step", "acceleration", "constrained_dynamics", "_closure_jacobian", "_closure_acceleration")
-        },
+        "cumulative_us_per_step": {r["function"]: r["cumulative_us_per_step"] for r in ours},
+        "calls_per_step": {r["function"]: r["calls_per_step"] for r in rows},
     }
 
 
 # ---------------------------------------------------------------------- main
-OURS = "ours Plant euler (helical)"
-OURS_STIFF = "ours Plant euler, Baumgarte at the step limit"
-OURS_PROJ = "ours Plant euler + post-step projection (demo)"
+OURS = "ours Plant euler (reduced)"
+OURS_TREE = "ours Plant euler (tree)"
+OURS_STIFF = "ours Plant euler (tree), Baumgarte at the step limit"
 MAIN_MJ = MUJOCO_CASES[0]["name"]
 
 
@@ -425,8 +437,8 @@ def accuracy(design: HexapodDesign, dt: float, duration: float, exc: Excitation,
     w = MAX_BAUMGARTE_STEP / dt
     variants = {
         OURS: {},
-        OURS_STIFF: {"baumgarte": (w * w, 2.0 * w)},
-        OURS_PROJ: {"project": True},
+        OURS_TREE: {"formulation": "tree"},
+        OURS_STIFF: {"formulation": "tree", "baumgarte": (w * w, 2.0 * w)},
     }
     for name, kw in variants.items():
         r = run_plant(design, dt, duration, exc, **kw)
@@ -479,8 +491,8 @@ def main(argv: list[str] | None = None) -> dict:
         times = interleaved_step_times(steppers(design, dt, args.steps, args.repeats, exc), args.steps, args.repeats)
         sims, settings = accuracy(design, dt, args.duration, exc, refs)
         t_mj = times[f"{MAIN_MJ} mj_step"]
-        step_ratio = times["ours Plant.step euler"] / t_mj
-        closure_ratio = sims[MAIN_MJ]["closure_error_max_m"] / sims[OURS]["closure_error_max_m"]
+        step_ratio = times[STEP_REDUCED] / t_mj
+        closure_ratio = sims[MAIN_MJ]["closure_error_max_m"] / max(sims[OURS]["closure_error_max_m"], 1e-300)
         runs.append(
             {
                 "dt": dt,
@@ -501,8 +513,8 @@ def main(argv: list[str] | None = None) -> dict:
             }
         )
     prof = profile_plant(design, args.dt[0], args.profile_steps, exc)
-    pieces = breakdown(design, exc, calls=max(10, args.steps), repeats=args.repeats)
-    baumgarte = Plant(design).baumgarte
+    pieces = breakdown(design, args.dt[0], exc, calls=max(10, args.steps), repeats=args.repeats, profile=prof)
+    baumgarte = Plant(design, formulation="tree").baumgarte
     info = {
         "machine": platform.platform(),
         "processor": platform.processor() or platform.machine(),
@@ -532,14 +544,19 @@ def main(argv: list[str] | None = None) -> dict:
             **ref_info,
         },
         "plant": {
-            "integrator": "euler (semi-implicit)",
+            "integrator": "euler (semi-implicit); rk4 in one step-time row",
             "spindle": "helical",
+            "formulations": {
+                "reduced": "default: closures solved exactly in closed form at every evaluation, "
+                "M A = J_p^T F - S_P^T rnea, M = S_P^T crba S_P",
+                "tree": "KKT solve of the tree with the closure constraints, Baumgarte-stabilised",
+            },
             "baumgarte_default": list(baumgarte),
             "baumgarte_step_limit": f"sqrt(Kp) dt = {MAX_BAUMGARTE_STEP}, Kd = 2 sqrt(Kp)",
         },
     }
     info["runtime_s"] = time.perf_counter() - t_start
-    result = {"info": info, "runs": runs, "profile": prof, "breakdown_us": pieces}
+    result = {"info": info, "runs": runs, "profile": prof, "breakdown": pieces}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "plant_mujoco.json").write_text(json.dumps(result, indent=2))
     text = markdown(result)
@@ -553,7 +570,7 @@ def _g(x: float) -> str:
 
 
 def markdown(result: dict) -> str:
-    info, runs, prof = result["info"], result["runs"], result["profile"]
+    info, runs, prof, bd = result["info"], result["runs"], result["profile"], result["breakdown"]
     L = ["# Plant step against MuJoCo mj_step", ""]
     L += [
         "## Step time",
@@ -571,8 +588,8 @@ def markdown(result: dict) -> str:
     for r in runs:
         met = ", ".join(f"{k}: {'met' if ok else 'NOT met'}" for k, ok in r["targets_met"].items())
         L.append(
-            f"- dt = {r['dt']:g} s: Plant.step / mj_step = {r['step_ratio_ours_over_mujoco']:.2f}; closure error "
-            f"MuJoCo / ours = {r['closure_ratio_mujoco_over_ours']:.3g}. Targets: {met}."
+            f"- dt = {r['dt']:g} s: {STEP_REDUCED} / {MAIN_MJ} mj_step = {r['step_ratio_ours_over_mujoco']:.2f}; "
+            f"closure error {MAIN_MJ} / {OURS} = {r['closure_ratio_mujoco_over_ours']:.3g}. Targets: {met}."
         )
     ex = info["excitation"]
     L += [
@@ -630,19 +647,28 @@ def markdown(result: dict) -> str:
         "",
         "## Where Plant.step's time goes",
         "",
-        "One call of each piece, the plant's model (moving-base tree, nv = 30) at the home state:",
+        f"One call of each piece of a reduced semi-implicit Euler step at dt = {runs[0]['dt']:g} s, at the home "
+        f"statics (the plant's model: moving-base tree, nv = {bd['nv']}), medians of {info['repeats']} interleaved "
+        "repeats (the steps advance along the trajectory, as in a run), and the tree formulation's KKT solve "
+        "for comparison:",
         "",
-        "| piece | [us] |",
-        "| --- | ---: |",
+        "| piece | calls/step | [us] |",
+        "| --- | ---: | ---: |",
     ]
-    for k, v in result["breakdown_us"].items():
-        L.append(f"| {k} | {v:.1f} |")
+    for row in bd["rows"]:
+        count = f"{row['calls_per_step']:.0f}" if row["calls_per_step"] else "-"
+        L.append(f"| {row['piece']} | {count} | {row['us']:.2f} |")
+    step_us = next(row["us"] for row in bd["rows"] if row["piece"] == STEP_REDUCED)
     L += [
         "",
-        f"cProfile of {prof['steps']} Plant.step calls at dt = {runs[0]['dt']:g} s "
+        "The pieces times their calls per step (counted in the cProfile run below) add up to "
+        f"{bd['reduced_step_pieces_sum_us']:.1f} us of the {step_us:.1f} us step; the rest is the Python of "
+        "Plant.step (the state packed into the kernel's buffer, the result copied out).",
+        "",
+        f"cProfile of {prof['steps']} reduced Plant.step euler calls at dt = {runs[0]['dt']:g} s "
         f"({prof['total_us_per_step']:.0f} us/step under the profiler; Pinocchio's calls count as their caller's "
         "self time). Cumulative per step: "
-        + ", ".join(f"{k} {v:.0f} us" for k, v in prof["cumulative_us_per_step"].items() if v == v)
+        + ", ".join(f"`{k}` {v:.1f} us" for k, v in prof["cumulative_us_per_step"].items())
         + ".",
         "",
         "| function | calls/step | self [us/step] | self [%] |",

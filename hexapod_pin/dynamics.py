@@ -39,6 +39,8 @@ from .workspace import check_pose
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
 _MODELS_KEPT = 4
+#: crba's local convention: the same matrix, about a third faster than the default (world) one in Pinocchio 4.1.
+_LOCAL = pin.Convention.LOCAL
 #: Samples per compiled projection in the batched path (their tree mass matrices stay in cache).
 _CHUNK = 256
 
@@ -142,7 +144,7 @@ def _result(
     for k0 in range(0, n, chunk):
         k1 = min(n, k0 + chunk)
         for j, (q, v, c) in enumerate(zip(st.q[k0:k1], st.v[k0:k1], st.c[k0:k1], strict=True)):
-            M_t[j] = crba(m, d, q)
+            M_t[j] = crba(m, d, q, _LOCAL)
             h_t[j] = rnea(m, d, q, v, c)
             if not hm.moving_base:
                 g_t[j] = gravity(m, d, q)
@@ -180,7 +182,7 @@ def mass_matrix(
     hm = _as_model(model)
     st = _state(hm, pose, np.zeros(6), base_pose, None, check_workspace)
     m, d = hm.model, hm.data
-    M_t = np.stack([pin.crba(m, d, q) for q in st.q])
+    M_t = np.stack([pin.crba(m, d, q, _LOCAL) for q in st.q])
     return np.swapaxes(st.S_P, -1, -2) @ M_t @ st.S_P
 
 
@@ -317,7 +319,7 @@ class SampleDynamics:
 
     def _terms_at_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         st, m, d = self.state, self._m, self._d
-        M_t = pin.crba(m, d, st.q)
+        M_t = pin.crba(m, d, st.q, _LOCAL)
         h_t = pin.rnea(m, d, st.q, st.v, st.a)
         g_t = self._no_gravity if self.model.moving_base else pin.computeGeneralizedGravity(m, d, st.q)
         platform_terms(st.S_P, st.S_B, M_t, h_t, g_t, self.model.gravity, self.M, self.M_B, self.G, self.g)

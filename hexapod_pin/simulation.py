@@ -71,6 +71,8 @@ from .tree_kernel import (
     within_limits,
 )
 
+#: crba's local convention: the same matrix, about a third faster than the default (world) one in Pinocchio 4.1.
+_LOCAL = pin.Convention.LOCAL
 #: The plant's formulations of the constrained dynamics (see the module docstring).
 FORMULATIONS = ("reduced", "tree")
 
@@ -508,7 +510,7 @@ class _ReducedDynamics:
         st, rk = self.state, self.rk
         if fresh:
             tree_state_rk(rk, at, base, self._cf, self._ci, st.ws)
-        M_t = pin.crba(self._m, self._d, st.q)
+        M_t = pin.crba(self._m, self._d, st.q, _LOCAL)
         h = pin.rnea(self._m, self._d, st.q, st.v, st.a)
         rk_rates(rk, i, h_next, M_t, h, base, self._ci, st.ws)
         return float(rk[RK_POWER] + rk[RK_POWER + 1])
@@ -539,34 +541,44 @@ class _ReducedDynamics:
         return x, V
 
     def step(self, q, v, t, servo_moments, base0, base_half, base1, dt, integrator):
-        """One step from the tree state ``(q, v)``; returns the new tree state and the work [J].
+        """One step from the tree state ``(q, v)``; returns the new tree state (read-only arrays) and the work [J].
 
-        ``base0``, ``base_half``, ``base1``: the base rows ``(24,)`` at ``t``, ``t + dt/2`` and ``t + dt``.
+        ``base0``, ``base_half``, ``base1``: the base rows ``(24,)`` at ``t``, ``t + dt/2`` and ``t + dt``. When
+        ``(q, v)`` are the arrays the last step returned, its end state (twist, tree state) is reused.
         """
-        rk = self.rk
-        cached = self.is_last(q) and self._last[1] is v and self._last_base is base0
+        rk, st, m, d, cf, ci = self.rk, self.state, self._m, self._d, self._cf, self._ci
+        ws, crba, rnea = st.ws, pin.crba, pin.rnea
+        last = self._last
+        fresh = not (last is not None and last[0] is q and last[1] is v and self._last_base is base0)
         x, V = self.platform(q, v)
         rk[RK_X:RK_V] = x
         rk[RK_V:RK_XS] = V
-        rk[RK_F:RK_SIZE] = servo_moments
-        rk[RK_F:RK_SIZE] /= self._pitch
+        np.divide(servo_moments, self._pitch, out=rk[RK_F:RK_SIZE])
         if integrator == "euler":
-            work = dt * self._evaluate(RK_X, base0, 0, -1.0, not cached)
-            rk_euler(rk, dt)
+            stages = ((RK_X, base0, -1.0, 1.0),)
         else:
             rk[RK_XS:RK_KX] = rk[RK_X:RK_XS]  # the first stage state (x, V) is the step's start
-            p0 = self._evaluate(RK_XS, base0, 0, 0.5 * dt, not cached)
-            p1 = self._evaluate(RK_XS, base_half, 1, 0.5 * dt)
-            p2 = self._evaluate(RK_XS, base_half, 2, dt)
-            p3 = self._evaluate(RK_XS, base1, 3, -1.0)
+            h = 0.5 * dt
+            stages = ((RK_XS, base0, h, 1.0), (RK_XS, base_half, h, 2.0), (RK_XS, base_half, dt, 2.0),
+                      (RK_XS, base1, -1.0, 1.0))  # fmt: skip
+        work = 0.0
+        for i, (at, base, h_next, weight) in enumerate(stages):
+            if fresh or i:  # the last step's end state is already in the workspace for stage 0
+                tree_state_rk(rk, at, base, cf, ci, ws)
+            rk_rates(rk, i, h_next, crba(m, d, st.q, _LOCAL), rnea(m, d, st.q, st.v, st.a), base, ci, ws)
+            work += weight * (rk[RK_POWER] + rk[RK_POWER + 1])
+        if integrator == "euler":
+            rk_euler(rk, dt)
+            work *= dt
+        else:
             rk_finish(rk, dt)
-            work = dt / 6.0 * (p0 + 2.0 * p1 + 2.0 * p2 + p3)
-        st = self.state
-        tree_state_rk(rk, RK_X, base1, self._cf, self._ci, st.ws)
+            work *= dt / 6.0
+        tree_state_rk(rk, RK_X, base1, cf, ci, ws)
         q1, v1 = st.q.copy(), st.v.copy()
+        q1.flags.writeable = v1.flags.writeable = False  # the identity cache above relies on them staying as they are
         self._last = (q1, v1, rk[RK_V:RK_XS].copy())
         self._last_base = base1
-        return q1, v1, work
+        return q1, v1, float(work)
 
 
 def _rigid_follow(base_pose: np.ndarray, base_twist: np.ndarray, relative: pin.SE3) -> tuple[np.ndarray, np.ndarray]:

@@ -172,8 +172,8 @@ def test_plant_mujoco_benchmark_smoke(tmp_path):
     assert all(v > 0 for v in run["step_time_us"].values())
     assert np.isfinite(run["step_ratio_ours_over_mujoco"]) and np.isfinite(run["closure_ratio_mujoco_over_ours"])
     acc = run["accuracy"]
-    assert acc[bench.OURS]["closure_error_max_m"] < 1e-5
-    assert acc[bench.OURS_PROJ]["closure_error_max_m"] < 1e-12
+    assert acc[bench.OURS]["closure_error_max_m"] < 1e-12  # the reduced formulation: round-off
+    assert acc[bench.OURS_TREE]["closure_error_max_m"] < 1e-5  # the tree formulation: Baumgarte drift
     assert acc[bench.MAIN_MJ]["position_error_max_m"] < 1e-3
     assert run["mujoco_settings"][bench.MAIN_MJ]["solref"][0] == pytest.approx(2 * run["dt"])
     text = (tmp_path / "plant_mujoco.md").read_text()
