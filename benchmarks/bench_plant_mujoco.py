@@ -61,7 +61,7 @@ from hexapod_pin import FixedPose, HexapodDesign, HexapodModel, Plant, forward_d
 from hexapod_pin.kinematics import inverse_kinematics
 from hexapod_pin.rotations import omega_to_angle_rates, rotation_matrix
 from hexapod_pin.simulation import MAX_BAUMGARTE_STEP
-from hexapod_pin.tree_kernel import RK_X, rk_euler, rk_rates, tree_state_rk
+from hexapod_pin.tree_kernel import RK_X, rk_end, rk_rates, tree_state_rk
 
 #: Leg spring-damper of the accuracy trajectory: about 3 Hz and 10 % damping with ~30 kg per leg.
 LEG_STIFFNESS = 1.0e4  # [N/m]
@@ -333,7 +333,7 @@ def breakdown(design: HexapodDesign, dt: float, exc: Excitation, calls: int, rep
     formulation's ``constrained_dynamics`` for comparison (interleaved medians of ``calls`` calls).
 
     cProfile charges Pinocchio's Boost.Python calls to their Python caller, so this times them one by one. The
-    calls per step come from ``profile`` (:func:`profile_plant`: one ``crba`` and one ``rnea`` per ``_evaluate``).
+    calls per step come from ``profile`` (:func:`profile_plant`: one ``crba`` and one ``rnea`` per ``rk_rates``).
     Returns the rows ``{piece, calls_per_step, us}`` and their sum over the reduced step's pieces [us].
     """
     base = FixedPose(np.zeros(6))
@@ -347,9 +347,10 @@ def breakdown(design: HexapodDesign, dt: float, exc: Excitation, calls: int, rep
     m, d = plant.model.model, plant.model.data
     row = plant._base_at(base, 0.0)
     tree_state_rk(rk, RK_X, row, cf, ci, st.ws)
-    M_t = pin.crba(m, d, st.q)
+    M_t = pin.crba(m, d, st.q, pin.Convention.LOCAL)
     h = pin.rnea(m, d, st.q, st.v, st.a)
-    rk_scratch = rk.copy()  # rk_euler advances its buffer: time it on a copy
+    rk_scratch = rk.copy()  # rk_end advances its buffer: time it on a copy
+    ws_scratch = st.ws.copy()
 
     tree = Plant(design, dt=dt, integrator="euler", formulation="tree")
     tq, tv = tree.initial_state(design.home_pose, np.zeros(6), base, 0.0)
@@ -361,13 +362,16 @@ def breakdown(design: HexapodDesign, dt: float, exc: Excitation, calls: int, rep
             "tree_state_rk",
             _calls(lambda: tree_state_rk(rk, RK_X, row, cf, ci, st.ws)),
         ),
-        "pin.crba": ("_evaluate", _calls(lambda: pin.crba(m, d, st.q))),
-        "pin.rnea": ("_evaluate", _calls(lambda: pin.rnea(m, d, st.q, st.v, st.a))),
+        "pin.crba (local convention)": ("rk_rates", _calls(lambda: pin.crba(m, d, st.q, pin.Convention.LOCAL))),
+        "pin.rnea": ("rk_rates", _calls(lambda: pin.rnea(m, d, st.q, st.v, st.a))),
         "rk_rates (compiled platform acceleration and rates)": (
             "rk_rates",
-            _calls(lambda: rk_rates(rk, 0, -1.0, M_t, h, row, ci, st.ws)),
+            _calls(lambda: rk_rates(rk, 0, -1.0, M_t, h, row, row, cf, ci, st.ws)),
         ),
-        "rk_euler (compiled semi-implicit Euler update)": ("rk_euler", _calls(lambda: rk_euler(rk_scratch, dt))),
+        "rk_end (compiled Euler update and the end state's tree state)": (
+            "rk_end",
+            _calls(lambda: rk_end(rk_scratch, dt, False, row, cf, ci, ws_scratch)),
+        ),
         STEP_REDUCED: (None, plant_stepper(Plant(design, dt=dt, integrator="euler"), calls, repeats, exc.u0)),
         "tree: HexapodModel.constrained_dynamics (KKT)": (
             None,

@@ -57,15 +57,13 @@ from .tree_kernel import (
     LEG_SPHERICAL,
     RK_F,
     RK_KX,
-    RK_POWER,
     RK_SIZE,
     RK_V,
     RK_X,
     RK_XS,
     cardan_from_rotation,
     quaternion_to_rotation,
-    rk_euler,
-    rk_finish,
+    rk_end,
     rk_rates,
     tree_state_rk,
     within_limits,
@@ -266,6 +264,8 @@ class Plant:
         self._bq, self._bv = m.base_q, m.base_v
         self._leg_q = m.leg_q.ravel()
         self._leg_v = m.leg_v.ravel()
+        self._base_motion: Motion | None = None  # the motion tabulated by prepare_base, and its rows
+        self._base_row_views: list[np.ndarray] = []
         if formulation == "reduced":
             self._reduced = _ReducedDynamics(self.model)
         self._limits = (
@@ -386,7 +386,12 @@ class Plant:
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """One integration step from ``t``; returns the new ``q``, ``v`` and the work done over the step [J]."""
         if self.formulation == "reduced":
-            b0, b1, b2 = (self._base_at(base, t + c * self.dt) for c in (0.0, 0.5, 1.0))
+            i = round(t / (0.5 * self.dt))
+            views = self._base_row_views if self._base_motion is base else None
+            if views is not None and i + 2 < len(views) and abs(i * 0.5 * self.dt - t) < 1e-9 * self.dt:
+                b0, b1, b2 = views[i], views[i + 1], views[i + 2]  # on the table's grid (the usual case)
+            else:
+                b0, b1, b2 = (_base_rows(base.sample(t + c * self.dt))[0] for c in (0.0, 0.5, 1.0))
             return self._reduced.step(q, v, t, servo_moments, b0, b1, b2, self.dt, self.integrator)
         dt = self.dt
         q, v = q.copy(), v.copy()
@@ -422,9 +427,11 @@ class Plant:
         return self.model.max_closure_error(q)
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
-        """Kinetic plus potential energy of the tree [J] (:meth:`HexapodModel.energy`)."""
-        T, U = self.model.energy(q, v)
-        return T + U
+        """Kinetic plus potential energy of the tree [J] (:meth:`HexapodModel.energy`, in one Pinocchio call)."""
+        if self.model.spindle == "mimic":  # Pinocchio's energy functions reject mimic joints
+            T, U = self.model.energy(q, v)
+            return T + U
+        return float(pin.computeMechanicalEnergy(self.model.model, self.model.data, q, v))
 
     def check_joint_limits(self, q: np.ndarray) -> WorkspaceError | None:
         """The stroke and U-joint limits from the tree coordinates alone (cheap: run after every step)."""
@@ -451,6 +458,12 @@ class Plant:
     def check_limits(self, q: np.ndarray, pose: np.ndarray, base_pose: np.ndarray) -> WorkspaceError | None:
         """A :class:`WorkspaceError` naming the leg and the limit if the state is beyond one, else ``None``."""
         d = self.design
+        if (
+            self.formulation == "reduced"
+            and self._reduced.is_last(q)
+            and within_limits(self._reduced.state.legs, *self._limits)
+        ):
+            return None  # the kernel's stroke, U-joint and cone angles of this very state
         joint = self.check_joint_limits(q)
         if joint is not None:
             return joint
@@ -504,17 +517,6 @@ class _ReducedDynamics:
         self._last: tuple | None = None  # (q, v, V): the tree state returned by the last step and its twist
         self._last_base: np.ndarray | None = None  # the base row of that state
 
-    def _evaluate(self, at: int, base: np.ndarray, i: int, h_next: float, fresh: bool = True) -> float:
-        """Stage ``i`` at ``rk[at:]``; returns the power of servos and base [W]. ``fresh=False``: the workspace
-        already holds the tree state there (the last step's end state, at the same base row)."""
-        st, rk = self.state, self.rk
-        if fresh:
-            tree_state_rk(rk, at, base, self._cf, self._ci, st.ws)
-        M_t = pin.crba(self._m, self._d, st.q, _LOCAL)
-        h = pin.rnea(self._m, self._d, st.q, st.v, st.a)
-        rk_rates(rk, i, h_next, M_t, h, base, self._ci, st.ws)
-        return float(rk[RK_POWER] + rk[RK_POWER + 1])
-
     def is_last(self, q: np.ndarray) -> bool:
         """Whether ``q`` is the tree state returned by the last step (whose kernel outputs are in ``state``)."""
         return self._last is not None and self._last[0] is q
@@ -549,36 +551,32 @@ class _ReducedDynamics:
         rk, st, m, d, cf, ci = self.rk, self.state, self._m, self._d, self._cf, self._ci
         ws, crba, rnea = st.ws, pin.crba, pin.rnea
         last = self._last
-        fresh = not (last is not None and last[0] is q and last[1] is v and self._last_base is base0)
-        x, V = self.platform(q, v)
-        rk[RK_X:RK_V] = x
-        rk[RK_V:RK_XS] = V
-        np.divide(servo_moments, self._pitch, out=rk[RK_F:RK_SIZE])
-        if integrator == "euler":
-            stages = ((RK_X, base0, -1.0, 1.0),)
+        if last is not None and last[0] is q and last[1] is v and self._last_base is base0:
+            fresh = False  # rk's x, V and the workspace's tree state are this state already
         else:
+            fresh = True
+            x, V = self.platform(q, v)
+            rk[RK_X:RK_V] = x
+            rk[RK_V:RK_XS] = V
+        np.divide(servo_moments, self._pitch, out=rk[RK_F:RK_SIZE])
+        rk4 = integrator == "rk4"
+        if fresh:  # else stage 0 continues the last step: its tree state is in the workspace already
+            tree_state_rk(rk, RK_X, base0, cf, ci, ws)
+        if rk4:
             rk[RK_XS:RK_KX] = rk[RK_X:RK_XS]  # the first stage state (x, V) is the step's start
             h = 0.5 * dt
-            stages = ((RK_XS, base0, h, 1.0), (RK_XS, base_half, h, 2.0), (RK_XS, base_half, dt, 2.0),
-                      (RK_XS, base1, -1.0, 1.0))  # fmt: skip
-        work = 0.0
-        for i, (at, base, h_next, weight) in enumerate(stages):
-            if fresh or i:  # the last step's end state is already in the workspace for stage 0
-                tree_state_rk(rk, at, base, cf, ci, ws)
-            rk_rates(rk, i, h_next, crba(m, d, st.q, _LOCAL), rnea(m, d, st.q, st.v, st.a), base, ci, ws)
-            work += weight * (rk[RK_POWER] + rk[RK_POWER + 1])
-        if integrator == "euler":
-            rk_euler(rk, dt)
-            work *= dt
+            stages = ((base0, h, base_half), (base_half, h, base_half), (base_half, dt, base1), (base1, -1.0, base1))
         else:
-            rk_finish(rk, dt)
-            work *= dt / 6.0
-        tree_state_rk(rk, RK_X, base1, cf, ci, ws)
+            stages = ((base0, -1.0, base0),)
+        for i, (base, h_next, next_base) in enumerate(stages):
+            # Rates at the stage state, then the next stage state and its tree state (compiled, one call)
+            rk_rates(rk, i, h_next, crba(m, d, st.q, _LOCAL), rnea(m, d, st.q, st.v, st.a), base, next_base, cf, ci, ws)
+        work = rk_end(rk, dt, rk4, base1, cf, ci, ws)
         q1, v1 = st.q.copy(), st.v.copy()
         q1.flags.writeable = v1.flags.writeable = False  # the identity cache above relies on them staying as they are
         self._last = (q1, v1, rk[RK_V:RK_XS].copy())
         self._last_base = base1
-        return q1, v1, float(work)
+        return q1, v1, work
 
 
 def _rigid_follow(base_pose: np.ndarray, base_twist: np.ndarray, relative: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
@@ -655,44 +653,55 @@ def simulate(
     W = 0.0
     last = n
     started = False
+    # The loop's arrays and methods bound once (the loop runs a thousand times per simulated second).
+    b_pose, b_twist, b_acc = bs.pose, bs.twist, bs.acceleration
+    r_pose, r_twist, r_acc = rl.pose, rl.twist, rl.acceleration
+    pose_rec, twist_rec, u_rec, b_rec = rec["pose"], rec["twist"], rec["u"], rec["b"]
+    platform_state, leg_lengths, closure_error = plant.platform_state, plant.leg_lengths, plant.closure_error
+    plant_energy, check_limits = plant.energy, plant.check_limits
+    update = controller.update if controller is not None else None
+    saturation = plant.saturation
+    zero6 = np.zeros(6)
+    progress_every = max(1, n // 100)
     for k in range(n + 1):
         t = k * Tc
         clamped = t < clamp_until
         if clamped:
-            pose, twist = _rigid_follow(bs.pose[k], bs.twist[k], relative)
-            u = np.zeros(6)
+            pose, twist = _rigid_follow(b_pose[k], b_twist[k], relative)
+            u = zero6
         else:
             if q is None:
                 if clamp_until > 0.0:
-                    pose0, twist0 = _rigid_follow(bs.pose[k], bs.twist[k], relative)
+                    pose0, twist0 = _rigid_follow(b_pose[k], b_twist[k], relative)
                 else:
-                    pose0, twist0 = rs.pose[k], rs.twist[k]
+                    pose0, twist0 = r_pose[k], r_twist[k]
                 q, v = plant.initial_state(pose0, twist0, base, t)
-            pose, twist = plant.platform_state(q, v)
+            pose, twist = platform_state(q, v)
             # Built unchecked: the plant's state is checked finite every step, the motions' samples on creation.
-            true = Measurement.unchecked(t, pose, twist, bs.pose[k], bs.twist[k], bs.acceleration[k])
+            true = Measurement.unchecked(t, pose, twist, b_pose[k], b_twist[k], b_acc[k])
             meas = sensors(true) if sensors is not None else true
-            ref = Reference.unchecked(rl.pose[k], rl.twist[k], rl.acceleration[k])
-            u_new = controller.update(meas, ref) if controller is not None else np.zeros(6)
-            pending.append(np.asarray(u_new, dtype=float))
-            u = pending.pop(0)
-            if plant.saturation is not None:
-                u = np.clip(u, -plant.saturation, plant.saturation)
-        rec["pose"][k], rec["twist"][k], rec["u"][k] = pose, twist, u
+            ref = Reference.unchecked(r_pose[k], r_twist[k], r_acc[k])
+            u = update(meas, ref) if update is not None else zero6
+            if delay_samples:
+                pending.append(np.asarray(u, dtype=float))
+                u = pending.pop(0)
+            if saturation is not None:
+                u = np.clip(u, -saturation, saturation)
+        pose_rec[k], twist_rec[k], u_rec[k] = pose, twist, u
         controlled[k] = not clamped
         if not np.isfinite(u @ u):
             res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
             raise SimulationError(f"the controller returned non-finite servo moments at t = {t:.6f} s: {u}", res)
         if clamped:
-            rec["b"][k] = inverse_kinematics(plant.design, pose, bs.pose[k]).b
+            b_rec[k] = inverse_kinematics(plant.design, pose, b_pose[k]).b
         else:
-            rec["b"][k] = plant.leg_lengths(q)
-            closure[k] = plant.closure_error(q)
+            b_rec[k] = leg_lengths(q)
+            closure[k] = closure_error(q)
             if not started:
                 W = 0.0  # the energy account starts when the dynamics do
                 started = True
-            energy[k], work[k] = plant.energy(q, v), W
-            limit = plant.check_limits(q, pose, bs.pose[k])
+            energy[k], work[k] = plant_energy(q, v), W
+            limit = check_limits(q, pose, b_pose[k])
             if limit is None and closure[k] > plant.closure_tolerance:
                 limit = SimulationError(f"loop-closure error {closure[k]:.3e} m > {plant.closure_tolerance:.1e} m")
             if limit is not None:
@@ -726,7 +735,7 @@ def simulate(
                     break
             if stop_error is not None:
                 break
-        if progress is not None and k % max(1, n // 100) == 0:
+        if progress is not None and k % progress_every == 0:
             progress(k / n)
     if not controlled.any():
         energy[:] = 0.0

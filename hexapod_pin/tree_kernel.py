@@ -331,6 +331,32 @@ def add_body_velocity_terms(R, com, theta_O, mass, twist, out) -> None:
 
 
 @njit(cache=True)
+def _solve_spd6(M, b, x) -> None:
+    """``x = M^-1 b`` for a symmetric positive definite ``M (6, 6)`` (Cholesky, no allocation but the factor)."""
+    L = np.zeros((6, 6))
+    for j in range(6):
+        acc = M[j, j]
+        for k in range(j):
+            acc -= L[j, k] * L[j, k]
+        L[j, j] = math.sqrt(acc)
+        for i in range(j + 1, 6):
+            acc = M[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / L[j, j]
+    for i in range(6):  # L y = b
+        acc = b[i]
+        for k in range(i):
+            acc -= L[i, k] * x[k]
+        x[i] = acc / L[i, i]
+    for i in range(5, -1, -1):  # L^T x = y
+        acc = x[i]
+        for k in range(i + 1, 6):
+            acc -= L[k, i] * x[k]
+        x[i] = acc / L[i, i]
+
+
+@njit(cache=True)
 def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, A, out) -> None:
     """Forward dynamics in platform coordinates for one sample, with the powers of the servos and of the base.
 
@@ -343,7 +369,7 @@ def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, A, out) -> 
     MS = np.dot(M_t, S_P)
     M = np.dot(S_Pt, MS)
     rhs = np.dot(J_p.T, F) - np.dot(S_Pt, h_t)
-    A[:] = np.linalg.solve(M, rhs)
+    _solve_spd6(M, rhs, A)
     p_servo = 0.0
     for i in range(6):
         p_servo += F[i] * legs[i, LEG_B_DOT]
@@ -587,18 +613,40 @@ def _views(ws, nq, nv):
 
 
 @njit(cache=True)
-def rk_rates(rk, i, h_next, M_t, h_t, base, ci, ws) -> None:
+def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
     """Stage ``i``'s rates from the tree terms at ``rk``'s stage state: ``kv[i] = A``, ``kx[i]`` the platform
-    coordinates' rate, the powers into ``rk``'s power; then, if ``h_next >= 0``, the next stage state
-    ``xs, Vs = x + h_next kx[i], V + h_next kv[i]``."""
+    coordinates' rate; the stage's power of servos and base into ``rk[RK_POWER]`` and its RK4 weight (1, 2, 2, 1)
+    times it added to ``rk[RK_POWER + 1]`` (reset at stage 0); then, if ``h_next >= 0``, the next stage state
+    ``xs, Vs = x + h_next kx[i], V + h_next kv[i]`` and its tree state at ``next_base`` (into ``ws``)."""
     _, _, _, S_P, S_B, J_p, J_B, legs = _views(ws, ci[41], ci[42])
     kx = rk[RK_KX + 7 * i : RK_KX + 7 * i + 7]
     kv = rk[RK_KV + 6 * i : RK_KV + 6 * i + 6]
     xs, Vs = rk[RK_XS:RK_VS], rk[RK_VS:RK_KX]
-    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_SIZE], base[12:18], kv, rk[RK_POWER:RK_F])
+    power = np.empty(2)
+    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_SIZE], base[12:18], kv, power)
+    rk[RK_POWER] = power[0] + power[1]
+    if i == 0:
+        rk[RK_POWER + 1] = 0.0
+    rk[RK_POWER + 1] += (2.0 if i == 1 or i == 2 else 1.0) * rk[RK_POWER]
     platform_rate(xs, Vs, kx)
     if h_next >= 0.0:
         rk4_stage(rk[RK_X:RK_V], rk[RK_V:RK_XS], kx, kv, h_next, xs, Vs)
+        tree_state_rk(rk, RK_XS, next_base, cf, ci, ws)
+
+
+@njit(cache=True)
+def rk_end(rk, dt, rk4, base, cf, ci, ws) -> float:
+    """End a step: ``x, V`` advanced (RK4 combination if ``rk4``, else semi-implicit Euler from stage 0), the tree
+    state at the new ``x, V`` and ``base`` into ``ws``; returns the work of servos and base over the step [J]
+    (the RK4-weighted stage powers accumulated by :func:`rk_rates` in ``rk``'s power slots)."""
+    if rk4:
+        rk_finish(rk, dt)
+        work = dt / 6.0 * rk[RK_POWER + 1]
+    else:
+        rk_euler(rk, dt)
+        work = dt * rk[RK_POWER + 1]
+    tree_state_rk(rk, RK_X, base, cf, ci, ws)
+    return work
 
 
 @njit(cache=True)
@@ -686,6 +734,7 @@ __all__ = [
     "reduced_acceleration",
     "rk4_combine",
     "rk4_stage",
+    "rk_end",
     "rk_euler",
     "rk_finish",
     "rk_rates",
