@@ -24,6 +24,7 @@ closed-form kernel (:mod:`hexapod_pin.tree_kernel`) in one call, then each sampl
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,7 @@ from .design import HexapodDesign
 from .errors import InputError, SingularityError
 from .model import HexapodModel, _batch
 from .singularity import PARALLEL_SINGULAR_COND
-from .tree_kernel import platform_terms, platform_terms_batch, project
+from .tree_kernel import platform_forces_batch, platform_terms, platform_terms_batch, project
 from .workspace import check_pose
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
@@ -43,6 +44,8 @@ _MODELS_KEPT = 4
 _LOCAL = pin.Convention.LOCAL
 #: Samples per compiled projection in the batched path (their tree mass matrices stay in cache).
 _CHUNK = 256
+#: Batches from this size call Pinocchio's ``rneaInParallel`` on this many threads.
+_PARALLEL_MIN, _THREADS = 16, min(2, os.cpu_count() or 1)
 
 
 @dataclass(frozen=True)
@@ -138,41 +141,50 @@ def _result(
     M, M_B = np.empty((n, 6, 6)), np.empty((n, 6, 6))
     G, g = np.empty((n, 6)), np.empty((n, 6))
     chunk = min(n, _CHUNK)  # the tree terms of a chunk of samples, then one compiled projection per chunk
-    M_t, h_t = np.empty((chunk, nv, nv)), np.empty((chunk, nv))
-    g_t = np.empty((chunk, 0 if hm.moving_base else nv))  # a moving base needs no gravity call (platform_terms)
-    crba, gravity, rnea = pin.crba, pin.computeGeneralizedGravity, pin.rnea
+    M_t = np.empty((chunk, nv, nv))
+    g_t = np.empty((n, 0 if hm.moving_base else nv))  # a moving base needs no gravity call (platform_terms)
+    h_t = _rnea_batch(hm, st.q, st.v, st.c)
+    crba, gravity = pin.crba, pin.computeGeneralizedGravity
     for k0 in range(0, n, chunk):
         k1 = min(n, k0 + chunk)
-        for j, (q, v, c) in enumerate(zip(st.q[k0:k1], st.v[k0:k1], st.c[k0:k1], strict=True)):
-            M_t[j] = crba(m, d, q, _LOCAL)
-            h_t[j] = rnea(m, d, q, v, c)
+        Q = st.q[k0:k1]
+        for j in range(k1 - k0):
+            M_t[j] = crba(m, d, Q[j], _LOCAL)
             if not hm.moving_base:
-                g_t[j] = gravity(m, d, q)
-        j = k1 - k0
+                g_t[k0 + j] = gravity(m, d, Q[j])
         platform_terms_batch(
-            st.S_P[k0:k1], st.S_B[k0:k1], M_t[:j], h_t[:j], g_t[:j], hm.gravity,
+            st.S_P[k0:k1], st.S_B[k0:k1], M_t[: k1 - k0], h_t[k0:k1], g_t[k0:k1], hm.gravity,
             M[k0:k1], M_B[k0:k1], G[k0:k1], g[k0:k1],
         )  # fmt: skip
     J_p = st.J_p
-    rhs = G + g
-    if A is not None:
-        rhs = rhs + np.einsum("nij,nj->ni", M, A)
-    if Ab is not None:
-        rhs = rhs + np.einsum("nij,nj->ni", M_B, Ab)
-    F = _solve_transposed(hm.design, J_p, rhs, checked)
+    if not checked:  # the workspace check bounds the condition number already; otherwise refuse singular J_p here
+        _check_singular(J_p)
+    zero = np.zeros((n, 6))
+    F = np.empty((n, 6))
+    platform_forces_batch(M, M_B, G, g, zero if A is None else A, zero if Ab is None else Ab, J_p, F)
     return DynamicsResult(F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
 
 
-def _solve_transposed(design: HexapodDesign, J_p: np.ndarray, rhs: np.ndarray, checked: bool = False) -> np.ndarray:
-    """``J_p^-T rhs``; refuses singular ``J_p`` unless the workspace check (``checked``, which bounds the scaled
-    condition number by the design's limit) already has."""
-    if checked:
-        return np.linalg.solve(np.swapaxes(J_p, -1, -2), rhs[..., None])[..., 0]
+def _rnea_batch(hm: HexapodModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """``rnea(q_k, v_k, a_k)`` for every sample, ``(N, nv)``: Pinocchio's ``rneaInParallel`` over a model pool
+    (one C++ call for the batch, on up to two threads), a Python loop for tiny batches."""
+    n = q.shape[0]
+    if n < _PARALLEL_MIN:
+        return np.array([pin.rnea(hm.model, hm.data, q[k], v[k], a[k]) for k in range(n)])
+    pool = getattr(hm, "_model_pool", None)
+    if pool is None:
+        pool = hm._model_pool = pin.ModelPool(hm.model, _THREADS)
+    tau = np.empty((hm.nv, n), order="F")
+    pin.rneaInParallel(_THREADS, pool, np.asfortranarray(q.T), np.asfortranarray(v.T), np.asfortranarray(a.T), tau)
+    return tau.T
+
+
+def _check_singular(J_p: np.ndarray) -> None:
+    """Refuse a batch with a (near-)singular ``J_p`` ``(N, 6, 6)``, naming the first sample."""
     cond = np.linalg.cond(J_p)
     if np.any(~(cond < PARALLEL_SINGULAR_COND)):
         k = int(np.argmax(~(cond < PARALLEL_SINGULAR_COND)))
         raise SingularityError("parallel", f"J_p is singular at sample {k} (cond = {cond[k]:.3g})", float(cond[k]))
-    return np.linalg.solve(np.swapaxes(J_p, -1, -2), rhs[..., None])[..., 0]
 
 
 def mass_matrix(

@@ -290,6 +290,14 @@ def platform_terms(S_P, S_B, M_t, h_t, g_t, gravity, M, M_B, G, g) -> None:
 
 
 @njit(cache=True)
+def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F) -> None:
+    """``F = J_p^-T (M A + M_B A_B + G + g)`` over a batch (``A``, ``A_B``: ``(N, 6)``, zeros when absent)."""
+    for k in range(M.shape[0]):
+        rhs = np.dot(M[k], A[k]) + np.dot(M_B[k], A_B[k]) + G[k] + g[k]
+        F[k] = np.linalg.solve(J_p[k].T.copy(), rhs)
+
+
+@njit(cache=True)
 def platform_terms_batch(S_P, S_B, M_t, h_t, g_t, gravity, M, M_B, G, g) -> None:
     """:func:`platform_terms` over a batch: every array gains a leading ``(N,)`` (``g_t`` is ``(N, 0)`` or
     ``(N, nv)``)."""
@@ -726,6 +734,7 @@ __all__ = [
     "closure_error",
     "log3",
     "pd_command",
+    "platform_forces_batch",
     "platform_rate",
     "platform_terms",
     "platform_terms_batch",
