@@ -59,9 +59,9 @@ from scipy.integrate import solve_ivp
 import hexapod_pin
 from hexapod_pin import FixedPose, HexapodDesign, HexapodModel, Plant, forward_dynamics, inverse_dynamics, mjcf
 from hexapod_pin.kinematics import inverse_kinematics
+from hexapod_pin.loop_kernel import RK_X, rk_end, rk_rates, tree_state_rk
 from hexapod_pin.rotations import omega_to_angle_rates, rotation_matrix
 from hexapod_pin.simulation import MAX_BAUMGARTE_STEP
-from hexapod_pin.tree_kernel import RK_X, rk_end, rk_rates, tree_state_rk
 
 #: Leg spring-damper of the accuracy trajectory: about 3 Hz and 10 % damping with ~30 kg per leg.
 LEG_STIFFNESS = 1.0e4  # [N/m]

@@ -36,9 +36,9 @@ from ._checks import as_array, as_scalar, as_vectors
 from .design import HexapodDesign, RigidBody
 from .dynamics import DynamicsResult, SampleDynamics, platform_dynamics
 from .errors import InputError
+from .loop_kernel import add_body_velocity_terms, pd_command, servo_moments
 from .model import HexapodModel
 from .rotations import cross, rotation_matrix
-from .tree_kernel import add_body_velocity_terms, pd_command, servo_moments
 
 #: The default control rate [Hz], usual for such drives.
 DEFAULT_RATE = 1000.0
@@ -289,7 +289,7 @@ class ComputedTorque(Controller):
 
     def command(self, m: Measurement, ref: Reference) -> np.ndarray:
         """The new control variable ``v = A_ref + K_D e_dot + K_P e`` (eq. 5), ``(6,)``, with the error of
-        :func:`pose_error` (compiled: :func:`hexapod_pin.tree_kernel.pd_command`; reused buffer)."""
+        :func:`pose_error` (compiled: :func:`hexapod_pin.loop_kernel.pd_command`; reused buffer)."""
         g = self.gains
         pd_command(ref.pose, ref.twist, ref.acceleration, m.pose, m.twist, g.K_P, g.K_D, self._command)
         return self._command

@@ -17,9 +17,11 @@ The paper's eq. (7) writes one ``M`` for both accelerations; here the two differ
 differently to the base than to the platform), so ``M_B`` is kept separate.
 
 All functions take batches ``(N, 6)`` (or single samples ``(6,)``): the tree states come from the compiled
-closed-form kernel (:mod:`hexapod_pin.tree_kernel`) in one call, then each sample costs one ``crba`` and two
-``rnea`` and one compiled projection. :class:`SampleDynamics` is the single-sample path of the real-time loops
-(controller, plant): no checks, no allocations but Pinocchio's, one ``rnea`` for an inverse dynamics.
+closed-form kernel (:mod:`hexapod_pin.tree_kernel`) in one call; then each sample costs one ``crba`` (a Python
+loop), the whole batch's ``rnea`` is one ``rneaInParallel`` call, and the projections and servo forces are compiled
+(:mod:`hexapod_pin.loop_kernel`). With a moving base, gravity needs no call of its own (see
+:func:`~hexapod_pin.loop_kernel.platform_terms`). :class:`SampleDynamics` is the single-sample path of the
+real-time loops (controller, plant): no checks but shapes, reused buffers, one ``rnea`` for an inverse dynamics.
 """
 
 from __future__ import annotations
@@ -32,9 +34,9 @@ import pinocchio as pin
 
 from .design import HexapodDesign
 from .errors import InputError, SingularityError
+from .loop_kernel import platform_forces_batch, platform_terms, platform_terms_batch, project
 from .model import HexapodModel, _batch
 from .singularity import PARALLEL_SINGULAR_COND
-from .tree_kernel import platform_forces_batch, platform_terms, platform_terms_batch, project
 from .workspace import check_pose
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.

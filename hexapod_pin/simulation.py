@@ -42,6 +42,7 @@ from .control import Controller, Measurement, Reference
 from .design import HexapodDesign
 from .errors import HexapodError, InputError, WorkspaceError
 from .kinematics import inverse_kinematics
+from .loop_kernel import RK_F, RK_KX, RK_SIZE, RK_V, RK_X, RK_XS, rk_end, rk_rates, tree_state_rk
 from .model import HexapodModel
 from .rotations import (
     CARDAN_SINGULAR_COS,
@@ -52,22 +53,7 @@ from .rotations import (
     rotation_matrix,
 )
 from .trajectories import FixedPose, Motion
-from .tree_kernel import (
-    BASE_SIZE,
-    LEG_SPHERICAL,
-    RK_F,
-    RK_KX,
-    RK_SIZE,
-    RK_V,
-    RK_X,
-    RK_XS,
-    cardan_from_rotation,
-    quaternion_to_rotation,
-    rk_end,
-    rk_rates,
-    tree_state_rk,
-    within_limits,
-)
+from .tree_kernel import BASE_SIZE, LEG_SPHERICAL, cardan_from_rotation, quaternion_to_rotation, within_limits
 
 #: crba's local convention: the same matrix, about a third faster than the default (world) one in Pinocchio 4.1.
 _LOCAL = pin.Convention.LOCAL
@@ -502,7 +488,7 @@ class _ReducedDynamics:
 
     Each evaluation is four calls: the compiled tree state at the stage state, ``crba``, ``rnea`` and the compiled
     rates (platform acceleration, quaternion rate, the next stage state), on packed buffers
-    (:mod:`hexapod_pin.tree_kernel`: ``rk`` holds the step's state and stages, ``ws`` the tree state).
+    (:mod:`hexapod_pin.loop_kernel`: ``rk`` holds the step's state and stages, ``ws`` the tree state).
     """
 
     def __init__(self, model: HexapodModel) -> None:

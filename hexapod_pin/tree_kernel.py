@@ -12,6 +12,11 @@ angles from ``e`` in the mounting frame; ``w = v + omega x r - v_B - omega_B x r
 ``s = e_dot - omega_B x e``, ``theta2_dot = x_L . s``, ``theta1_dot = -(y_L . s) / cos(theta2)``; the rows of the
 velocity maps ``S_P``, ``S_B`` and the drift ``c`` (the tree acceleration for ``A = A_B = 0``).
 
+Also here: the rotation and quaternion conversions the kernel needs, the tree's own forward map of the joint
+coordinates (:func:`closure_error`), the limit test on the kernel's per-leg values (:func:`within_limits`), and
+the packed entry points of the real-time loops (:func:`tree_state_poses`, :func:`tree_state_packed`).
+:mod:`hexapod_pin.loop_kernel` builds the controller's and the plant's compiled steps on them.
+
 Outputs are written into caller-owned arrays (no allocation per call). Nothing here checks limits or values:
 the callers do (:mod:`hexapod_pin.workspace`, the plant's checks).
 """
@@ -259,135 +264,6 @@ def tree_state_batch(
 
 
 @njit(cache=True)
-def project(S: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-    """``out (6,) = S^T x`` for ``S (nv, 6)``, ``x (nv,)``."""
-    for c in range(6):
-        acc = 0.0
-        for j in range(S.shape[0]):
-            acc += S[j, c] * x[j]
-        out[c] = acc
-
-
-@njit(cache=True)
-def platform_terms(S_P, S_B, M_t, h_t, g_t, gravity, M, M_B, G, g) -> None:
-    """``M = S_P^T M_t S_P``, ``M_B = S_P^T M_t S_B``, ``g``, ``G = S_P^T h_t - g`` for one sample.
-
-    ``h_t = rnea(q, v, c)`` (velocity terms and gravity at the drift acceleration ``c``). With a moving base
-    (``g_t`` of length 0) gravity needs no tree call: it is the inertial force of the whole machine, platform and
-    base, accelerated upwards by ``gravity`` (the equivalence principle; Pinocchio's gravity is exactly that
-    acceleration of the root): ``g = (M + M_B) [0, 0, gravity, 0, 0, 0]``. A fixed base has no such freedom
-    (``S_B = 0``): then ``g = S_P^T g_t`` with ``g_t = computeGeneralizedGravity(q)``.
-    """
-    S_Pt = S_P.T
-    M[:, :] = np.dot(S_Pt, np.dot(M_t, S_P))
-    M_B[:, :] = np.dot(S_Pt, np.dot(M_t, S_B))
-    if g_t.shape[0] == 0:
-        for r in range(6):
-            g[r] = gravity * (M[r, 2] + M_B[r, 2])
-    else:
-        g[:] = np.dot(S_Pt, g_t)
-    G[:] = np.dot(S_Pt, h_t) - g
-
-
-@njit(cache=True)
-def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F) -> None:
-    """``F = J_p^-T (M A + M_B A_B + G + g)`` over a batch (``A``, ``A_B``: ``(N, 6)``, zeros when absent)."""
-    for k in range(M.shape[0]):
-        rhs = np.dot(M[k], A[k]) + np.dot(M_B[k], A_B[k]) + G[k] + g[k]
-        F[k] = np.linalg.solve(J_p[k].T.copy(), rhs)
-
-
-@njit(cache=True)
-def platform_terms_batch(S_P, S_B, M_t, h_t, g_t, gravity, M, M_B, G, g) -> None:
-    """:func:`platform_terms` over a batch: every array gains a leading ``(N,)`` (``g_t`` is ``(N, 0)`` or
-    ``(N, nv)``)."""
-    for k in range(S_P.shape[0]):
-        platform_terms(S_P[k], S_B[k], M_t[k], h_t[k], g_t[k], gravity, M[k], M_B[k], G[k], g[k])
-
-
-@njit(cache=True)
-def add_body_velocity_terms(R, com, theta_O, mass, twist, out) -> None:
-    """``out += [m w x (w x s); w x (Theta w)]`` for one rigid body about its frame origin (eq. 28's velocity terms).
-
-    ``R (3, 3)``: body rotation; ``com (3,)``, ``theta_O (3, 3)``: centre of gravity and inertia about the origin in
-    the body frame; ``twist (6,)``: ``[t_dot; omega]`` in {I}; ``out (6,)`` in {I}: ``s = R com``,
-    ``Theta = R theta_O R^T``.
-    """
-    wx, wy, wz = twist[3], twist[4], twist[5]
-    sx = R[0, 0] * com[0] + R[0, 1] * com[1] + R[0, 2] * com[2]
-    sy = R[1, 0] * com[0] + R[1, 1] * com[1] + R[1, 2] * com[2]
-    sz = R[2, 0] * com[0] + R[2, 1] * com[1] + R[2, 2] * com[2]
-    c0, c1, c2 = _cross(wx, wy, wz, sx, sy, sz)
-    c0, c1, c2 = _cross(wx, wy, wz, c0, c1, c2)
-    out[0] += mass * c0
-    out[1] += mass * c1
-    out[2] += mass * c2
-    # Theta w = R theta_O R^T w
-    m0 = R[0, 0] * wx + R[1, 0] * wy + R[2, 0] * wz
-    m1 = R[0, 1] * wx + R[1, 1] * wy + R[2, 1] * wz
-    m2 = R[0, 2] * wx + R[1, 2] * wy + R[2, 2] * wz
-    n0 = theta_O[0, 0] * m0 + theta_O[0, 1] * m1 + theta_O[0, 2] * m2
-    n1 = theta_O[1, 0] * m0 + theta_O[1, 1] * m1 + theta_O[1, 2] * m2
-    n2 = theta_O[2, 0] * m0 + theta_O[2, 1] * m1 + theta_O[2, 2] * m2
-    hx = R[0, 0] * n0 + R[0, 1] * n1 + R[0, 2] * n2
-    hy = R[1, 0] * n0 + R[1, 1] * n1 + R[1, 2] * n2
-    hz = R[2, 0] * n0 + R[2, 1] * n1 + R[2, 2] * n2
-    c0, c1, c2 = _cross(wx, wy, wz, hx, hy, hz)
-    out[3] += c0
-    out[4] += c1
-    out[5] += c2
-
-
-@njit(cache=True)
-def _solve_spd6(M, b, x) -> None:
-    """``x = M^-1 b`` for a symmetric positive definite ``M (6, 6)`` (Cholesky, no allocation but the factor)."""
-    L = np.zeros((6, 6))
-    for j in range(6):
-        acc = M[j, j]
-        for k in range(j):
-            acc -= L[j, k] * L[j, k]
-        L[j, j] = math.sqrt(acc)
-        for i in range(j + 1, 6):
-            acc = M[i, j]
-            for k in range(j):
-                acc -= L[i, k] * L[j, k]
-            L[i, j] = acc / L[j, j]
-    for i in range(6):  # L y = b
-        acc = b[i]
-        for k in range(i):
-            acc -= L[i, k] * x[k]
-        x[i] = acc / L[i, i]
-    for i in range(5, -1, -1):  # L^T x = y
-        acc = x[i]
-        for k in range(i + 1, 6):
-            acc -= L[k, i] * x[k]
-        x[i] = acc / L[i, i]
-
-
-@njit(cache=True)
-def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, A, out) -> None:
-    """Forward dynamics in platform coordinates for one sample, with the powers of the servos and of the base.
-
-    ``M A = J_p^T F - S_P^T h_t`` with ``M = S_P^T M_t S_P`` and ``h_t = rnea(q, v, c + S_B A_B)`` (everything but
-    the platform acceleration). Writes ``A (6,)`` ``[t_ddot; omega_dot]`` in {I} and ``out (2,)``: the servo power
-    ``F . b_dot`` and the base power ``V_B . (S_B^T tau + J_B^T F)`` [W], where ``tau = h_t + M_t S_P A`` is the
-    tree's generalised force and ``S_B^T tau + J_B^T F`` the base's share of it (what drives the prescribed base).
-    """
-    S_Pt = S_P.T
-    MS = np.dot(M_t, S_P)
-    M = np.dot(S_Pt, MS)
-    rhs = np.dot(J_p.T, F) - np.dot(S_Pt, h_t)
-    _solve_spd6(M, rhs, A)
-    p_servo = 0.0
-    for i in range(6):
-        p_servo += F[i] * legs[i, LEG_B_DOT]
-    tau = h_t + np.dot(MS, A)
-    f_B = np.dot(S_B.T, tau) + np.dot(J_B.T, F)
-    out[0] = p_servo
-    out[1] = np.dot(V_B, f_B)
-
-
-@njit(cache=True)
 def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
     """``R (3, 3)`` of the unit quaternion ``x[k:k+4] = (qx, qy, qz, qw)``."""
     qx, qy, qz, qw = x[k], x[k + 1], x[k + 2], x[k + 3]
@@ -403,42 +279,6 @@ def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def platform_rate(x: np.ndarray, V: np.ndarray, out: np.ndarray) -> None:
-    """Rate of the platform coordinates ``x = [t (3), quaternion (4)]`` for the twist ``V`` in {I}: ``out (7,)``.
-
-    ``t_dot = V[:3]``; the quaternion's rate for an angular velocity ``omega`` in {I} is ``1/2 [omega; 0] (x) q``.
-    """
-    qx, qy, qz, qw = x[3], x[4], x[5], x[6]
-    ox, oy, oz = V[3], V[4], V[5]
-    out[0], out[1], out[2] = V[0], V[1], V[2]
-    out[3] = 0.5 * (ox * qw + oy * qz - oz * qy)
-    out[4] = 0.5 * (oy * qw + oz * qx - ox * qz)
-    out[5] = 0.5 * (oz * qw + ox * qy - oy * qx)
-    out[6] = -0.5 * (ox * qx + oy * qy + oz * qz)
-
-
-@njit(cache=True)
-def advance_pose(x: np.ndarray, V: np.ndarray, dt: float, out: np.ndarray) -> None:
-    """``out = [t + dt V[:3], exp(dt omega) q]``: one exact rotation step for a constant angular velocity in {I}."""
-    ox, oy, oz = V[3] * dt, V[4] * dt, V[5] * dt
-    th = math.sqrt(ox * ox + oy * oy + oz * oz)
-    if th < 1e-8:
-        c, s = 1.0 - th * th / 8.0, 0.5 - th * th / 48.0
-    else:
-        c, s = math.cos(0.5 * th), math.sin(0.5 * th) / th
-    ex, ey, ez, ew = s * ox, s * oy, s * oz, c  # the step's rotation, applied on the left ({I} side)
-    qx, qy, qz, qw = x[3], x[4], x[5], x[6]
-    out[0], out[1], out[2] = x[0] + dt * V[0], x[1] + dt * V[1], x[2] + dt * V[2]
-    out[3] = ew * qx + ex * qw + ey * qz - ez * qy
-    out[4] = ew * qy + ey * qw + ez * qx - ex * qz
-    out[5] = ew * qz + ez * qw + ex * qy - ey * qx
-    out[6] = ew * qw - ex * qx - ey * qy - ez * qz
-    n = math.sqrt(out[3] ** 2 + out[4] ** 2 + out[5] ** 2 + out[6] ** 2)
-    for i in range(3, 7):
-        out[i] /= n
-
-
-@njit(cache=True)
 def cardan_from_rotation(R: np.ndarray, pose: np.ndarray) -> float:
     """Cardan angles of ``R`` into ``pose[3:6]`` (as :func:`hexapod_pin.rotations.cardan_angles`); returns
     ``cos(beta)`` so that the caller can refuse the singularity at ``beta = +-90 deg``."""
@@ -447,12 +287,6 @@ def cardan_from_rotation(R: np.ndarray, pose: np.ndarray) -> float:
     pose[4] = math.atan2(R[0, 2], cb)
     pose[5] = math.atan2(-R[0, 1], R[0, 0])
     return cb
-
-
-@njit(cache=True)
-def servo_moments(J_p: np.ndarray, rhs: np.ndarray, pitch: float) -> np.ndarray:
-    """``P J_p^-T rhs`` ``(6,)``: the spindle moments [N m] for the platform force ``rhs = J_p^T F``."""
-    return pitch * np.linalg.solve(J_p.T.copy(), rhs)
 
 
 @njit(cache=True)
@@ -511,32 +345,6 @@ def closure_error(
 
 
 @njit(cache=True)
-def rk4_stage(x, V, kx, kv, h, xs, Vs) -> None:
-    """An RK4 stage state: ``xs = x + h kx`` (quaternion renormalised), ``Vs = V + h kv``."""
-    for i in range(7):
-        xs[i] = x[i] + h * kx[i]
-    n = math.sqrt(xs[3] ** 2 + xs[4] ** 2 + xs[5] ** 2 + xs[6] ** 2)
-    for i in range(3, 7):
-        xs[i] /= n
-    for i in range(6):
-        Vs[i] = V[i] + h * kv[i]
-
-
-@njit(cache=True)
-def rk4_combine(x, V, kx, kv, dt, x1, V1) -> None:
-    """``x1 = x + dt/6 (k1 + 2 k2 + 2 k3 + k4)`` (quaternion renormalised), the same for ``V1``; ``kx (4, 7)``,
-    ``kv (4, 6)``."""
-    h = dt / 6.0
-    for i in range(7):
-        x1[i] = x[i] + h * (kx[0, i] + 2.0 * kx[1, i] + 2.0 * kx[2, i] + kx[3, i])
-    n = math.sqrt(x1[3] ** 2 + x1[4] ** 2 + x1[5] ** 2 + x1[6] ** 2)
-    for i in range(3, 7):
-        x1[i] /= n
-    for i in range(6):
-        V1[i] = V[i] + h * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
-
-
-@njit(cache=True)
 def within_limits(legs, b_min, b_max, u_limit, spherical_limit) -> bool:
     """Whether every leg of the kernel's ``legs (6, 5)`` is inside its stroke, U-joint and spherical limits."""
     for i in range(6):
@@ -557,9 +365,7 @@ def within_limits(legs, b_min, b_max, u_limit, spherical_limit) -> bool:
 #   ci (int):   leg_q (18), leg_v (18), pq, pv, bq, bv, helical, nq, nv;
 #   ws (float): q (nq), v, a (nv), S_P, S_B (nv x 6), J_p, J_B (36), legs (30), R, R_B (9 each);
 #   base (float, 24): R_B (9, row-major), t_B (3), V_B (6), A_B (6), all in {I};
-#   rk (float): x (7), V (6), xs (7), Vs (6), kx (4 x 7), kv (4 x 6), power (2), F (6): an RK4 step's state.
 CF_SIZE, CI_SIZE, BASE_SIZE = 110, 43, 24
-RK_X, RK_V, RK_XS, RK_VS, RK_KX, RK_KV, RK_POWER, RK_F, RK_SIZE = 0, 7, 13, 20, 26, 54, 78, 80, 86
 
 
 @njit(cache=True)
@@ -578,7 +384,8 @@ def workspace_offsets(nq: int, nv: int) -> tuple:
 
 
 @njit(cache=True)
-def _packed_call(R, t, V, A, R_B, t_B, V_B, A_B, cf, ci, ws) -> None:
+def tree_state_packed(R, t, V, A, R_B, t_B, V_B, A_B, cf, ci, ws) -> None:
+    """:func:`tree_state` with the constants packed in ``cf``, ``ci`` and every output in ``ws``."""
     tree_state(
         R, t, V, A, R_B, t_B, V_B, A_B, cf[0:18].reshape((6, 3)), cf[18:36].reshape((6, 3)),
         cf[36:90].reshape((6, 3, 3)), cf[90:108].reshape((6, 3)), cf[108], cf[109], ci[40] != 0,
@@ -595,20 +402,7 @@ def tree_state_poses(pose, V, A, base_pose, V_B, A_B, cf, ci, ws) -> None:
     R_B = ws[o_rb : o_rb + 9].reshape((3, 3))
     rotation_from_cardan(pose[3:], R)
     rotation_from_cardan(base_pose[3:], R_B)
-    _packed_call(R, pose[:3], V, A, R_B, base_pose[:3], V_B, A_B, cf, ci, ws)
-
-
-@njit(cache=True)
-def tree_state_rk(rk, at, base, cf, ci, ws) -> None:
-    """:func:`tree_state` at an RK4 state of ``rk`` (``at = RK_X`` or ``RK_XS``; its twist follows it), with zero
-    platform acceleration (``a`` is the drift plus ``S_B A_B``) and the base from ``base (24,)``."""
-    _, _, _, _, _, _, _, _, o_r, _, _ = workspace_offsets(ci[41], ci[42])
-    R = ws[o_r : o_r + 9].reshape((3, 3))
-    quaternion_to_rotation(rk, at + 3, R)
-    _packed_call(
-        R, rk[at:at + 3], rk[at + 7:at + 13], np.zeros(6), base[0:9].reshape((3, 3)), base[9:12], base[12:18],
-        base[18:24], cf, ci, ws,
-    )  # fmt: skip
+    tree_state_packed(R, pose[:3], V, A, R_B, base_pose[:3], V_B, A_B, cf, ci, ws)
 
 
 @njit(cache=True)
@@ -620,139 +414,24 @@ def _views(ws, nq, nv):
     )  # fmt: skip
 
 
-@njit(cache=True)
-def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
-    """Stage ``i``'s rates from the tree terms at ``rk``'s stage state: ``kv[i] = A``, ``kx[i]`` the platform
-    coordinates' rate; the stage's power of servos and base into ``rk[RK_POWER]`` and its RK4 weight (1, 2, 2, 1)
-    times it added to ``rk[RK_POWER + 1]`` (reset at stage 0); then, if ``h_next >= 0``, the next stage state
-    ``xs, Vs = x + h_next kx[i], V + h_next kv[i]`` and its tree state at ``next_base`` (into ``ws``)."""
-    _, _, _, S_P, S_B, J_p, J_B, legs = _views(ws, ci[41], ci[42])
-    kx = rk[RK_KX + 7 * i : RK_KX + 7 * i + 7]
-    kv = rk[RK_KV + 6 * i : RK_KV + 6 * i + 6]
-    xs, Vs = rk[RK_XS:RK_VS], rk[RK_VS:RK_KX]
-    power = np.empty(2)
-    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_SIZE], base[12:18], kv, power)
-    rk[RK_POWER] = power[0] + power[1]
-    if i == 0:
-        rk[RK_POWER + 1] = 0.0
-    rk[RK_POWER + 1] += (2.0 if i == 1 or i == 2 else 1.0) * rk[RK_POWER]
-    platform_rate(xs, Vs, kx)
-    if h_next >= 0.0:
-        rk4_stage(rk[RK_X:RK_V], rk[RK_V:RK_XS], kx, kv, h_next, xs, Vs)
-        tree_state_rk(rk, RK_XS, next_base, cf, ci, ws)
-
-
-@njit(cache=True)
-def rk_end(rk, dt, rk4, base, cf, ci, ws) -> float:
-    """End a step: ``x, V`` advanced (RK4 combination if ``rk4``, else semi-implicit Euler from stage 0), the tree
-    state at the new ``x, V`` and ``base`` into ``ws``; returns the work of servos and base over the step [J]
-    (the RK4-weighted stage powers accumulated by :func:`rk_rates` in ``rk``'s power slots)."""
-    if rk4:
-        rk_finish(rk, dt)
-        work = dt / 6.0 * rk[RK_POWER + 1]
-    else:
-        rk_euler(rk, dt)
-        work = dt * rk[RK_POWER + 1]
-    tree_state_rk(rk, RK_X, base, cf, ci, ws)
-    return work
-
-
-@njit(cache=True)
-def rk_finish(rk, dt) -> None:
-    """``x, V`` of ``rk`` advanced by the RK4 combination of its four stages."""
-    x1, V1 = np.empty(7), np.empty(6)
-    rk4_combine(rk[RK_X:RK_V], rk[RK_V:RK_XS], rk[RK_KX:RK_KV].reshape((4, 7)), rk[RK_KV:RK_POWER].reshape((4, 6)),
-                dt, x1, V1)  # fmt: skip
-    rk[RK_X:RK_V] = x1
-    rk[RK_V:RK_XS] = V1
-
-
-@njit(cache=True)
-def rk_euler(rk, dt) -> None:
-    """Semi-implicit Euler from ``rk``'s stage 0: ``V += dt A``, then the pose with the new twist."""
-    V = rk[RK_V:RK_XS]
-    for i in range(6):
-        V[i] += dt * rk[RK_KV + i]
-    x1 = np.empty(7)
-    advance_pose(rk[RK_X:RK_V], V, dt, x1)
-    rk[RK_X:RK_V] = x1
-
-
-@njit(cache=True)
-def log3(R: np.ndarray, out: np.ndarray, k: int) -> None:
-    """The rotation vector of ``R`` into ``out[k:k+3]`` (as ``pin.log3``; a test compares them up to pi).
-
-    ``theta = atan2(|vee(R - R^T)| / 2, (tr R - 1) / 2)``; ``w = theta / (2 sin theta) vee(R - R^T)``, with the
-    series near 0 and, near pi, the axis from the symmetric part ``(R + R^T) / 2 - cos(theta) I =
-    (1 - cos(theta)) a a^T`` (its largest diagonal entry) and the sign from ``vee(R - R^T)``.
-    """
-    vx, vy, vz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
-    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-    s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
-    th = math.atan2(s, c)
-    if th < 1e-4:
-        f = 0.5 * (1.0 + th * th / 6.0)
-        out[k], out[k + 1], out[k + 2] = f * vx, f * vy, f * vz
-    elif th < math.pi - 1e-3:
-        f = 0.5 * th / s
-        out[k], out[k + 1], out[k + 2] = f * vx, f * vy, f * vz
-    else:
-        d = 1.0 - c
-        j = 0
-        if R[1, 1] > R[j, j]:
-            j = 1
-        if R[2, 2] > R[j, j]:
-            j = 2
-        ajj = math.sqrt(max((R[j, j] - c) / d, 0.0))
-        a = np.empty(3)
-        for i in range(3):
-            a[i] = ajj if i == j else 0.5 * (R[i, j] + R[j, i]) / (d * ajj)
-        if a[0] * vx + a[1] * vy + a[2] * vz < 0.0:
-            a = -a
-        out[k], out[k + 1], out[k + 2] = th * a[0], th * a[1], th * a[2]
-
-
-@njit(cache=True)
-def pd_command(ref_pose, ref_twist, ref_acc, pose, twist, K_P, K_D, out) -> None:
-    """``out = A_ref + K_D (V_ref - V) + K_P e`` (eq. 5), ``e = [t_ref - t; log(R_ref R^T)]`` in {I}."""
-    R_ref, R = np.empty((3, 3)), np.empty((3, 3))
-    rotation_from_cardan(ref_pose[3:], R_ref)
-    rotation_from_cardan(pose[3:], R)
-    e = np.empty(6)
-    for i in range(3):
-        e[i] = ref_pose[i] - pose[i]
-    log3(np.dot(R_ref, R.T), e, 3)
-    for i in range(6):
-        out[i] = ref_acc[i] + K_D[i] * (ref_twist[i] - twist[i]) + K_P[i] * e[i]
-
-
 __all__ = [
+    "BASE_SIZE",
+    "CF_SIZE",
+    "CI_SIZE",
+    "LEG_B",
+    "LEG_B_DOT",
     "LEG_COLUMNS",
-    "add_body_velocity_terms",
-    "advance_pose",
+    "LEG_SPHERICAL",
+    "LEG_THETA1",
+    "LEG_THETA2",
     "cardan_from_rotation",
     "closure_error",
-    "log3",
-    "pd_command",
-    "platform_forces_batch",
-    "platform_rate",
-    "platform_terms",
-    "platform_terms_batch",
-    "project",
     "quaternion_to_rotation",
-    "reduced_acceleration",
-    "rk4_combine",
-    "rk4_stage",
-    "rk_end",
-    "rk_euler",
-    "rk_finish",
-    "rk_rates",
     "rotation_from_cardan",
-    "servo_moments",
     "tree_state",
     "tree_state_batch",
+    "tree_state_packed",
     "tree_state_poses",
-    "tree_state_rk",
     "within_limits",
     "workspace_offsets",
 ]

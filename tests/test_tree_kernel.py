@@ -10,6 +10,7 @@ from conftest import sample_workspace_poses
 from hexapod_pin import HexapodModel, InputError, dynamics, newton_euler
 from hexapod_pin.dynamics import SampleDynamics
 from hexapod_pin.kinematics import inverse_kinematics
+from hexapod_pin.loop_kernel import log3, pd_command
 from hexapod_pin.rotations import quaternion_from_matrix, rotation_matrix
 from hexapod_pin.tree_kernel import (
     LEG_B,
@@ -18,8 +19,6 @@ from hexapod_pin.tree_kernel import (
     LEG_THETA1,
     LEG_THETA2,
     _quaternion,
-    log3,
-    pd_command,
     rotation_from_cardan,
 )
 
