@@ -566,14 +566,15 @@ class _ReducedDynamics:
 
 
 def _rigid_follow(base_pose: np.ndarray, base_twist: np.ndarray, relative: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
-    """Platform pose and twist when the legs are clamped: a rigid body moving with the base (poses ``(6,)``)."""
-    R_B = rotation_matrix(base_pose[3:])
-    t_B = base_pose[:3]
+    """Platform poses and twists ``(..., 6)`` when the legs are clamped: a rigid body moving with the base
+    (base poses and twists ``(..., 6)`` in {I}; ``relative``: the platform's pose in {B})."""
+    R_B = rotation_matrix(base_pose[..., 3:])
+    t_B = base_pose[..., :3]
     R = R_B @ relative.rotation
     t = t_B + R_B @ relative.translation
-    w_B = base_twist[3:]
-    v = base_twist[:3] + cross(w_B, t - t_B)
-    return np.concatenate([t, cardan_angles(R)]), np.concatenate([v, w_B])
+    w_B = base_twist[..., 3:]
+    v = base_twist[..., :3] + cross(w_B, t - t_B)
+    return np.concatenate([t, cardan_angles(R)], axis=-1), np.concatenate([v, w_B], axis=-1)
 
 
 def simulate(
@@ -649,11 +650,15 @@ def simulate(
     saturation = plant.saturation
     zero6 = np.zeros(6)
     progress_every = max(1, n // 100)
+    # The clamped phase, vectorised: the platform rides rigidly on the base (poses, twists, leg lengths).
+    n_clamped = int(np.count_nonzero(t_rec < clamp_until))
+    clamped_pose, clamped_twist = _rigid_follow(b_pose[:n_clamped], b_twist[:n_clamped], relative)
+    clamped_b = inverse_kinematics(plant.design, clamped_pose, b_pose[:n_clamped]).b if n_clamped else None
     for k in range(n + 1):
         t = k * Tc
         clamped = t < clamp_until
         if clamped:
-            pose, twist = _rigid_follow(b_pose[k], b_twist[k], relative)
+            pose, twist = clamped_pose[k], clamped_twist[k]
             u = zero6
         else:
             if q is None:
@@ -679,7 +684,7 @@ def simulate(
             res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
             raise SimulationError(f"the controller returned non-finite servo moments at t = {t:.6f} s: {u}", res)
         if clamped:
-            b_rec[k] = inverse_kinematics(plant.design, pose, b_pose[k]).b
+            b_rec[k] = clamped_b[k]
         else:
             b_rec[k] = leg_lengths(q)
             closure[k] = closure_error(q)
