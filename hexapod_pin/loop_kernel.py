@@ -24,6 +24,7 @@ from .tree_kernel import (
     LEG_B_DOT,
     _cross,
     _views,
+    cardan_from_rotation,
     quaternion_to_rotation,
     rotation_from_cardan,
     tree_state_packed,
@@ -304,6 +305,19 @@ def rk_euler(rk, dt) -> None:
 
 
 @njit(cache=True)
+def rk_pose_twist(rk, R, out) -> float:
+    """The platform pose (Cardan angles) and twist of ``rk``'s state into ``out (12,)``; ``R (3, 3)`` receives the
+    rotation. Returns ``cos(beta)`` (the caller refuses the Cardan singularity)."""
+    quaternion_to_rotation(rk, RK_X + 3, R)
+    for i in range(3):
+        out[i] = rk[RK_X + i]
+    cb = cardan_from_rotation(R, out)
+    for i in range(6):
+        out[6 + i] = rk[RK_V + i]
+    return cb
+
+
+@njit(cache=True)
 def log3(R: np.ndarray, out: np.ndarray, k: int) -> None:
     """The rotation vector of ``R`` into ``out[k:k+3]`` (as ``pin.log3``; a test compares them up to pi).
 
@@ -376,6 +390,7 @@ __all__ = [
     "rk_end",
     "rk_euler",
     "rk_finish",
+    "rk_pose_twist",
     "rk_rates",
     "servo_moments",
     "tree_state_rk",

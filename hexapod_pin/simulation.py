@@ -42,7 +42,7 @@ from .control import Controller, Measurement, Reference
 from .design import HexapodDesign
 from .errors import HexapodError, InputError, WorkspaceError
 from .kinematics import inverse_kinematics
-from .loop_kernel import RK_F, RK_KX, RK_SIZE, RK_V, RK_X, RK_XS, rk_end, rk_rates, tree_state_rk
+from .loop_kernel import RK_F, RK_KX, RK_SIZE, RK_V, RK_X, RK_XS, rk_end, rk_pose_twist, rk_rates, tree_state_rk
 from .model import HexapodModel
 from .rotations import (
     CARDAN_SINGULAR_COS,
@@ -422,12 +422,10 @@ class Plant:
     def check_joint_limits(self, q: np.ndarray) -> WorkspaceError | None:
         """The stroke and U-joint limits from the tree coordinates alone (cheap: run after every step)."""
         d = self.design
-        if (
-            self.formulation == "reduced"
-            and self._reduced.is_last(q)
-            and within_limits(self._reduced.state.legs, *self._limits)
-        ):
-            return None  # the kernel's values of this very state: stroke, U-joint and spherical limits all hold
+        if self.formulation == "reduced" and self._reduced.is_last(q):
+            if self._reduced.checked is q or within_limits(self._reduced.state.legs, *self._limits):
+                self._reduced.checked = q
+                return None  # the kernel's values of this very state: stroke, U-joint and spherical limits all hold
         b = self.leg_lengths(q)
         u = q[self.model.leg_q[:, :2]]
         if b.min() >= d.leg_length_min and b.max() <= d.leg_length_max and max(u.max(), -u.min()) <= d.u_joint_limit:
@@ -444,12 +442,10 @@ class Plant:
     def check_limits(self, q: np.ndarray, pose: np.ndarray, base_pose: np.ndarray) -> WorkspaceError | None:
         """A :class:`WorkspaceError` naming the leg and the limit if the state is beyond one, else ``None``."""
         d = self.design
-        if (
-            self.formulation == "reduced"
-            and self._reduced.is_last(q)
-            and within_limits(self._reduced.state.legs, *self._limits)
-        ):
-            return None  # the kernel's stroke, U-joint and cone angles of this very state
+        if self.formulation == "reduced" and self._reduced.is_last(q):
+            if self._reduced.checked is q or within_limits(self._reduced.state.legs, *self._limits):
+                self._reduced.checked = q
+                return None  # the kernel's stroke, U-joint and cone angles of this very state
         joint = self.check_joint_limits(q)
         if joint is not None:
             return joint
@@ -502,6 +498,7 @@ class _ReducedDynamics:
         self.rk = np.zeros(RK_SIZE)
         self._last: tuple | None = None  # (q, v, V): the tree state returned by the last step and its twist
         self._last_base: np.ndarray | None = None  # the base row of that state
+        self.checked: np.ndarray | None = None  # the last state found within every limit
 
     def is_last(self, q: np.ndarray) -> bool:
         """Whether ``q`` is the tree state returned by the last step (whose kernel outputs are in ``state``)."""
@@ -509,13 +506,17 @@ class _ReducedDynamics:
 
     def platform_pose_twist(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pose ``(6,)`` (Cardan) and twist ``(6,)`` in {I} of a tree state."""
-        x, V = self.platform(q, v)
-        quaternion_to_rotation(x, 3, self._R)
-        pose = np.empty(6)
-        pose[:3] = x[:3]
-        if cardan_from_rotation(self._R, pose) < CARDAN_SINGULAR_COS:
+        out = np.empty(12)
+        if self.is_last(q) and self._last[1] is v:  # rk holds this very state: one compiled call
+            cb = rk_pose_twist(self.rk, self._R, out)
+        else:
+            x, V = self.platform(q, v)
+            quaternion_to_rotation(x, 3, self._R)
+            out[:3], out[6:] = x[:3], V
+            cb = cardan_from_rotation(self._R, out)
+        if cb < CARDAN_SINGULAR_COS:
             cardan_angles(self._R)  # raises the SingularityError with its message
-        return pose, V.copy()
+        return out[:6], out[6:]
 
     def platform(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``x = [t, quaternion] (7,)`` and the twist ``V`` in {I} of a tree state."""
@@ -707,7 +708,7 @@ def simulate(
                 q, v, dW = plant.step(q, v, t + j * plant.dt, u, base)
                 W += dW
                 t_step = t + (j + 1) * plant.dt
-                if not (np.isfinite(q @ q) and np.isfinite(v @ v)):
+                if not math.isfinite(float(q @ q) + float(v @ v)):
                     res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
                     raise SimulationError(f"non-finite state at t = {t_step:.6f} s", res)
                 limit = plant.check_joint_limits(q)  # every step; the closure and cone angles per sample
