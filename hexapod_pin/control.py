@@ -48,10 +48,20 @@ DEFAULT_BANDWIDTH = 20.0
 
 @dataclass(frozen=True)
 class PDGains:
-    """Diagonal PD gains ``K_P`` [1/s^2] and ``K_D`` [1/s], shape ``(6,)`` each."""
+    """Diagonal PD gains ``K_P`` [1/s^2] and ``K_D`` [1/s], shape ``(6,)`` each (a scalar is broadcast)."""
 
     K_P: np.ndarray
     K_D: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("K_P", "K_D"):
+            try:
+                k = np.ascontiguousarray(np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (6,)))
+            except (TypeError, ValueError) as err:
+                raise InputError(f"{name}: expected a number or 6 numbers, got {getattr(self, name)!r}") from err
+            if not np.all(np.isfinite(k)) or np.any(k < 0.0):
+                raise InputError(f"{name}: expected finite values >= 0, got {k}")
+            object.__setattr__(self, name, k)
 
     @property
     def poles(self) -> np.ndarray:
@@ -208,7 +218,9 @@ class InternalModel:
         base_twist: np.ndarray | None = None,
         base_acceleration: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """``M A + M_B A_B + G + g`` ``(6,)`` and ``J_p`` ``(6, 6)`` at one state (``float64`` arrays ``(6,)``).
+        """``M A + M_B A_B + G + g`` ``(6,)`` and ``J_p`` ``(6, 6)`` at one state (arrays ``(6,)`` in {I}).
+
+        Both outputs are this model's buffers, overwritten by the next call: copy them to keep them.
 
         The reduced model keeps only the platform's own velocity terms in ``G``: the tree is evaluated at zero
         velocities (no leg velocity terms, no drift) and eq. (28)'s platform terms are added.

@@ -144,7 +144,8 @@ def _result(
     G, g = np.empty((n, 6)), np.empty((n, 6))
     chunk = min(n, _CHUNK)  # the tree terms of a chunk of samples, then one compiled projection per chunk
     M_t = np.empty((chunk, nv, nv))
-    g_t = np.empty((n, 0 if hm.moving_base else nv))  # a moving base needs no gravity call (platform_terms)
+    up, shortcut = _gravity_shortcut(hm)
+    g_t = np.empty((n, 0 if shortcut else nv))  # a moving base needs no gravity call (platform_terms)
     h_t = _rnea_batch(hm, st.q, st.v, st.c)
     crba, gravity = pin.crba, pin.computeGeneralizedGravity
     for k0 in range(0, n, chunk):
@@ -152,10 +153,10 @@ def _result(
         Q = st.q[k0:k1]
         for j in range(k1 - k0):
             M_t[j] = crba(m, d, Q[j], _LOCAL)
-            if not hm.moving_base:
+            if not shortcut:
                 g_t[k0 + j] = gravity(m, d, Q[j])
         platform_terms_batch(
-            st.S_P[k0:k1], st.S_B[k0:k1], M_t[: k1 - k0], h_t[k0:k1], g_t[k0:k1], hm.gravity,
+            st.S_P[k0:k1], st.S_B[k0:k1], M_t[: k1 - k0], h_t[k0:k1], g_t[k0:k1], up,
             M[k0:k1], M_B[k0:k1], G[k0:k1], g[k0:k1],
         )  # fmt: skip
     J_p = st.J_p
@@ -167,6 +168,13 @@ def _result(
     return DynamicsResult(F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
 
 
+def _gravity_shortcut(hm: HexapodModel) -> tuple[np.ndarray, bool]:
+    """``-gravity`` (3,) in {I}, read from the model now, and whether ``g = (M + M_B) [-gravity; 0]`` applies (a
+    moving base and a purely linear gravity field)."""
+    gravity = hm.model.gravity
+    return -np.array(gravity.linear, dtype=float), hm.moving_base and not np.any(gravity.angular)
+
+
 def _rnea_batch(hm: HexapodModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
     """``rnea(q_k, v_k, a_k)`` for every sample, ``(N, nv)``: Pinocchio's ``rneaInParallel`` over a model pool
     (one C++ call for the batch, on up to two threads), a Python loop for tiny batches."""
@@ -174,8 +182,10 @@ def _rnea_batch(hm: HexapodModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -
     if n < _PARALLEL_MIN:
         return np.array([pin.rnea(hm.model, hm.data, q[k], v[k], a[k]) for k in range(n)])
     pool = getattr(hm, "_model_pool", None)
-    if pool is None:
+    gravity = hm.model.gravity.vector.copy()
+    if pool is None or not np.array_equal(hm._model_pool_gravity, gravity):  # the pool holds copies of the model
         pool = hm._model_pool = pin.ModelPool(hm.model, _THREADS)
+        hm._model_pool_gravity = gravity
     tau = np.empty((hm.nv, n), order="F")
     pin.rneaInParallel(_THREADS, pool, np.asfortranarray(q.T), np.asfortranarray(v.T), np.asfortranarray(a.T), tau)
     return tau.T
@@ -335,6 +345,7 @@ class SampleDynamics:
         st, m, d = self.state, self._m, self._d
         M_t = pin.crba(m, d, st.q, _LOCAL)
         h_t = pin.rnea(m, d, st.q, st.v, st.a)
-        g_t = self._no_gravity if self.model.moving_base else pin.computeGeneralizedGravity(m, d, st.q)
-        platform_terms(st.S_P, st.S_B, M_t, h_t, g_t, self.model.gravity, self.M, self.M_B, self.G, self.g)
+        up, shortcut = _gravity_shortcut(self.model)
+        g_t = self._no_gravity if shortcut else pin.computeGeneralizedGravity(m, d, st.q)
+        platform_terms(st.S_P, st.S_B, M_t, h_t, g_t, up, self.M, self.M_B, self.G, self.g)
         return self.M, self.M_B, self.G, self.g

@@ -47,21 +47,24 @@ def project(S: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def platform_terms(S_P, S_B, M_t, h_t, g_t, gravity, M, M_B, G, g) -> None:
+def platform_terms(S_P, S_B, M_t, h_t, g_t, up, M, M_B, G, g) -> None:
     """``M = S_P^T M_t S_P``, ``M_B = S_P^T M_t S_B``, ``g``, ``G = S_P^T h_t - g`` for one sample.
 
     ``h_t = rnea(q, v, c)`` (velocity terms and gravity at the drift acceleration ``c``). With a moving base
     (``g_t`` of length 0) gravity needs no tree call: it is the inertial force of the whole machine, platform and
-    base, accelerated upwards by ``gravity`` (the equivalence principle; Pinocchio's gravity is exactly that
-    acceleration of the root): ``g = (M + M_B) [0, 0, gravity, 0, 0, 0]``. A fixed base has no such freedom
-    (``S_B = 0``): then ``g = S_P^T g_t`` with ``g_t = computeGeneralizedGravity(q)``.
+    base, accelerated by ``up = -gravity`` (3,) in {I} (the equivalence principle; Pinocchio's gravity is exactly
+    that acceleration of the root): ``g = (M + M_B) [up; 0]``. A fixed base has no such freedom (``S_B = 0``): then
+    ``g = S_P^T g_t`` with ``g_t = computeGeneralizedGravity(q)``.
     """
     S_Pt = S_P.T
     M[:, :] = np.dot(S_Pt, np.dot(M_t, S_P))
     M_B[:, :] = np.dot(S_Pt, np.dot(M_t, S_B))
     if g_t.shape[0] == 0:
         for r in range(6):
-            g[r] = gravity * (M[r, 2] + M_B[r, 2])
+            acc = 0.0
+            for c in range(3):
+                acc += (M[r, c] + M_B[r, c]) * up[c]
+            g[r] = acc
     else:
         g[:] = np.dot(S_Pt, g_t)
     G[:] = np.dot(S_Pt, h_t) - g
@@ -76,11 +79,11 @@ def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F) -> None:
 
 
 @njit(cache=True)
-def platform_terms_batch(S_P, S_B, M_t, h_t, g_t, gravity, M, M_B, G, g) -> None:
+def platform_terms_batch(S_P, S_B, M_t, h_t, g_t, up, M, M_B, G, g) -> None:
     """:func:`platform_terms` over a batch: every array gains a leading ``(N,)`` (``g_t`` is ``(N, 0)`` or
     ``(N, nv)``)."""
     for k in range(S_P.shape[0]):
-        platform_terms(S_P[k], S_B[k], M_t[k], h_t[k], g_t[k], gravity, M[k], M_B[k], G[k], g[k])
+        platform_terms(S_P[k], S_B[k], M_t[k], h_t[k], g_t[k], up, M[k], M_B[k], G[k], g[k])
 
 
 @njit(cache=True)

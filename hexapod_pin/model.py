@@ -348,7 +348,8 @@ class HexapodModel:
         Three exact methods give the same result (tests check it to 1e-12): ``"kinematic"`` (default) maps the
         platform and base twists to the U-joint and stroke rates with the closed-form leg kinematics, vectorised
         over the batch in numpy (see :meth:`_leg_rows`); ``"compiled"`` runs the same formulas compiled
-        (:mod:`hexapod_pin.tree_kernel`, about 10x faster on batches, 100x on one sample); ``"constraints"`` solves
+        (:mod:`hexapod_pin.tree_kernel`; about 3x faster here, where the numpy inverse kinematics still fills
+        ``legs``; the kernel alone is about 1 us per sample, see :class:`SampleState`); ``"constraints"`` solves
         Pinocchio's closure constraints ``K v = 0``, ``K a + gamma = 0`` sample by sample (12 frame Jacobians and
         accelerations each).
 
@@ -579,10 +580,15 @@ class HexapodModel:
                 U += inertia.mass * float(grav @ d.oMi[j].act(inertia.lever))
         return 0.5 * float(v @ M_t @ v), U
 
+    def gravity_vector(self) -> np.ndarray:
+        """The model's gravity ``(3,)`` in {I} [m/s^2], read now (``model.gravity`` may be changed after building)."""
+        return np.array(self.model.gravity.linear, dtype=float)
+
     def max_closure_error(self, q: np.ndarray) -> float:
         """The largest tip-anchor distance [m] of one tree configuration ``(nq,)``, by the compiled forward map of
         the joint coordinates (:func:`hexapod_pin.tree_kernel.closure_error`; :meth:`closure_error` is
         Pinocchio's forward kinematics, 20x slower, and a test checks that both agree)."""
+        q = _real(q, (self.nq,), "q")
         c = self._kernel_constants
         return _closure_error_kernel(q, c[0], c[1], c[2], c[4], c[5], c[6], c[7], c[9], c[11])
 
@@ -687,8 +693,8 @@ class HexapodModel:
 class SampleState:
     """One tree state, overwritten in place by the compiled kernel (:mod:`hexapod_pin.tree_kernel`).
 
-    The real-time loops (controller, plant) call :meth:`update` once per evaluation: no input checks and no
-    allocation, about 2 us. All vectors in {I}; after an update:
+    The real-time loops (controller, plant) call :meth:`update_pose` once per evaluation: shape and type checks
+    only, the outputs written into the same buffers, a few microseconds. All vectors in {I}; after an update:
 
     Attributes:
         q ``(nq,)``, v, a ``(nv,)``: the tree state (Pinocchio conventions).
@@ -731,19 +737,18 @@ class SampleState:
         """Fill the state from the platform rotation ``R (3, 3)``, TCP position ``t (3,)``, twist and acceleration
         ``(6,)`` in {I}, and the base's (``None``: at rest at {I}; a fixed-base model ignores them).
 
-        Shapes are checked (the compiled kernel does not check bounds); values are not: NaN gives NaN.
+        Shapes and types are checked (the compiled kernel does not check bounds); values are not: NaN gives NaN.
         """
         z6, z3 = self._zero6, self._zero3
-        if not self._moving or R_B is None:
-            R_B, t_B = _EYE3, z3
-        V_B = z6 if V_B is None or not self._moving else V_B
-        A_B = z6 if A_B is None or not self._moving else A_B
-        if R.shape != _S33 or t.shape != _S3 or V.shape != _S6 or A.shape != _S6:
-            raise InputError(f"platform state: expected R (3, 3), t (3,), V and A (6,), got "
-                             f"{R.shape}, {t.shape}, {V.shape}, {A.shape}")  # fmt: skip
-        if R_B.shape != _S33 or t_B.shape != _S3 or V_B.shape != _S6 or A_B.shape != _S6:
-            raise InputError(f"base state: expected R_B (3, 3), t_B (3,), V_B and A_B (6,), got "
-                             f"{R_B.shape}, {t_B.shape}, {V_B.shape}, {A_B.shape}")  # fmt: skip
+        R, t = _real(R, _S33, "R"), _real(t, _S3, "t")
+        V, A = _real(V, _S6, "V"), _real(A, _S6, "A")
+        if self._moving:
+            R_B = _EYE3 if R_B is None else _real(R_B, _S33, "R_B")
+            t_B = z3 if t_B is None else _real(t_B, _S3, "t_B")
+            V_B = z6 if V_B is None else _real(V_B, _S6, "V_B")
+            A_B = z6 if A_B is None else _real(A_B, _S6, "A_B")
+        else:
+            R_B, t_B, V_B, A_B = _EYE3, z3, z6, z6
         _tree_state_kernel(
             R, t, V, A, R_B, t_B, V_B, A_B, *self._constants,
             self.q, self.v, self.a, self.S_P, self.S_B, self.J_p, self.J_B, self.legs,
@@ -759,24 +764,20 @@ class SampleState:
         base_twist: np.ndarray | None = None,
         base_acceleration: np.ndarray | None = None,
     ) -> SampleState:
-        """:meth:`update` from Cardan poses ``(6,)`` [m, rad] (``float64`` arrays; shapes checked, values not)."""
+        """:meth:`update` from Cardan poses ``(6,)`` [m, rad]: shapes and types checked, values not (NaN gives NaN).
+
+        A missing base pose, twist or acceleration is that of a base at rest at {I} (each on its own); a fixed-base
+        model ignores all three.
+        """
         z6 = self._zero6
-        if base_pose is None or not self._moving:
+        pose, twist = _real(pose, _S6, "pose"), _real(twist, _S6, "twist")
+        acceleration = _real(acceleration, _S6, "acceleration")
+        if self._moving:
+            base_pose = z6 if base_pose is None else _real(base_pose, _S6, "base_pose")
+            base_twist = z6 if base_twist is None else _real(base_twist, _S6, "base_twist")
+            base_acceleration = z6 if base_acceleration is None else _real(base_acceleration, _S6, "base_acceleration")
+        else:
             base_pose = base_twist = base_acceleration = z6
-        base_twist = z6 if base_twist is None else base_twist
-        base_acceleration = z6 if base_acceleration is None else base_acceleration
-        if (
-            pose.shape != _S6
-            or twist.shape != _S6
-            or acceleration.shape != _S6
-            or base_pose.shape != _S6
-            or base_twist.shape != _S6
-            or base_acceleration.shape != _S6
-        ):
-            raise InputError(
-                "pose, twist, acceleration, base_pose, base_twist, base_acceleration: expected shape (6,) each, got "
-                f"{[x.shape for x in (pose, twist, acceleration, base_pose, base_twist, base_acceleration)]}"
-            )
         tree_state_poses(pose, twist, acceleration, base_pose, base_twist, base_acceleration, self._cf, self._ci,
                          self.ws)  # fmt: skip
         return self
@@ -784,6 +785,21 @@ class SampleState:
 
 _EYE3 = np.eye(3)
 _S3, _S6, _S33 = (3,), (6,), (3, 3)
+_F64 = np.dtype(np.float64)
+
+
+def _real(x: object, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """``x`` as a ``float64`` array of ``shape`` (as is when it already is one), else :class:`InputError` (the
+    compiled kernel does not check bounds, and would compile another specialisation for other types)."""
+    if type(x) is np.ndarray and x.dtype == _F64 and x.shape == shape:
+        return x
+    try:
+        a = np.ascontiguousarray(x, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name}: expected a numeric array of shape {shape}, got {x!r}") from err
+    if a.shape != shape:
+        raise InputError(f"{name}: expected shape {shape}, got {a.shape}")
+    return a
 
 
 def _local(Rt: np.ndarray, V: np.ndarray) -> np.ndarray:

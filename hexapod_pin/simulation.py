@@ -53,7 +53,16 @@ from .rotations import (
     rotation_matrix,
 )
 from .trajectories import FixedPose, Motion
-from .tree_kernel import BASE_SIZE, LEG_SPHERICAL, cardan_from_rotation, quaternion_to_rotation, within_limits
+from .tree_kernel import (
+    BASE_SIZE,
+    LEG_B,
+    LEG_SPHERICAL,
+    LEG_THETA1,
+    LEG_THETA2,
+    cardan_from_rotation,
+    quaternion_to_rotation,
+    within_limits,
+)
 
 #: crba's local convention: the same matrix, about a third faster than the default (world) one in Pinocchio 4.1.
 _LOCAL = pin.Convention.LOCAL
@@ -409,7 +418,8 @@ class Plant:
         return q_new, v_new, work
 
     def closure_error(self, q: np.ndarray) -> float:
-        """The largest tip-anchor distance [m], from Pinocchio's forward kinematics of the tree configuration."""
+        """The largest tip-anchor distance [m] of a tree configuration, by the tree's forward map of its joint
+        coordinates (:meth:`HexapodModel.max_closure_error`, compiled; tested against Pinocchio's kinematics)."""
         return self.model.max_closure_error(q)
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
@@ -420,45 +430,41 @@ class Plant:
         return float(pin.computeMechanicalEnergy(self.model.model, self.model.data, q, v))
 
     def check_joint_limits(self, q: np.ndarray) -> WorkspaceError | None:
-        """The stroke and U-joint limits from the tree coordinates alone (cheap: run after every step)."""
-        d = self.design
+        """The joint limits of a tree configuration (cheap: run after every step).
+
+        Stroke and U-joint limits from the tree coordinates; for the state the reduced formulation's last step
+        returned, also the spherical-joint cone angles (the kernel computed them with the state).
+        """
         if self.formulation == "reduced" and self._reduced.is_last(q):
-            if self._reduced.checked is q or within_limits(self._reduced.state.legs, *self._limits):
-                self._reduced.checked = q
-                return None  # the kernel's values of this very state: stroke, U-joint and spherical limits all hold
+            return self._reduced_limits(q)
+        d = self.design
         b = self.leg_lengths(q)
         u = q[self.model.leg_q[:, :2]]
         if b.min() >= d.leg_length_min and b.max() <= d.leg_length_max and max(u.max(), -u.min()) <= d.u_joint_limit:
             return None
-        for i in range(6):
-            if not d.leg_length_min <= b[i] <= d.leg_length_max:
-                return WorkspaceError(i, "stroke", float(b[i]), d.leg_length_min, d.leg_length_max, unit="m")
-        for i in range(6):
-            j = int(np.argmax(np.abs(u[i])))
-            if abs(u[i, j]) > d.u_joint_limit:
-                return WorkspaceError(i, "u_joint", float(u[i, j]), -d.u_joint_limit, d.u_joint_limit, unit="rad")
-        return None  # pragma: no cover - one of the two loops returns
+        return _first_limit(d, b, u, None)
+
+    def _reduced_limits(self, q: np.ndarray) -> WorkspaceError | None:
+        """Every limit from the kernel's per-leg values of the reduced step's last state (checked once per state)."""
+        red = self._reduced
+        if red.checked is q or within_limits(red.state.legs, *self._limits):
+            red.checked = q
+            return None
+        legs = red.state.legs
+        return _first_limit(self.design, legs[:, LEG_B], legs[:, [LEG_THETA1, LEG_THETA2]], legs[:, LEG_SPHERICAL])
 
     def check_limits(self, q: np.ndarray, pose: np.ndarray, base_pose: np.ndarray) -> WorkspaceError | None:
         """A :class:`WorkspaceError` naming the leg and the limit if the state is beyond one, else ``None``."""
-        d = self.design
         if self.formulation == "reduced" and self._reduced.is_last(q):
-            if self._reduced.checked is q or within_limits(self._reduced.state.legs, *self._limits):
-                self._reduced.checked = q
-                return None  # the kernel's stroke, U-joint and cone angles of this very state
+            return self._reduced_limits(q)
+        d = self.design
         joint = self.check_joint_limits(q)
         if joint is not None:
             return joint
-        if self.formulation == "reduced" and self._reduced.is_last(q):
-            sph = self._reduced.state.legs[:, LEG_SPHERICAL]  # the kernel's cone angles of this very state
-        else:
-            sph = inverse_kinematics(d, pose, base_pose).spherical_joint_angles
+        sph = inverse_kinematics(d, pose, base_pose).spherical_joint_angles
         if sph.max() <= d.spherical_joint_limit:
             return None
-        for i in range(6):
-            if sph[i] > d.spherical_joint_limit:
-                return WorkspaceError(i, "spherical_joint", float(sph[i]), 0.0, d.spherical_joint_limit, unit="rad")
-        return None
+        return _first_limit(d, self.leg_lengths(q), q[self.model.leg_q[:, :2]], sph)
 
     def initial_state(
         self, pose: np.ndarray, twist: np.ndarray, base: Motion, t: float
@@ -467,6 +473,25 @@ class Plant:
         s = base.sample(t)
         st = self.model.tree_state(pose, twist, np.zeros(6), s.pose, s.twist, s.acceleration)
         return st.q[0], st.v[0]
+
+
+def _first_limit(d: HexapodDesign, b: np.ndarray, u: np.ndarray, sph: np.ndarray | None) -> WorkspaceError | None:
+    """The first violated limit, stroke before U-joint before spherical joint, as a :class:`WorkspaceError`.
+
+    ``b (6,)`` leg lengths [m], ``u (6, 2)`` U-joint angles [rad], ``sph (6,)`` cone angles [rad] or ``None``.
+    """
+    for i in range(6):
+        if not d.leg_length_min <= b[i] <= d.leg_length_max:
+            return WorkspaceError(i, "stroke", float(b[i]), d.leg_length_min, d.leg_length_max, unit="m")
+    for i in range(6):
+        j = int(np.argmax(np.abs(u[i])))
+        if abs(u[i, j]) > d.u_joint_limit:
+            return WorkspaceError(i, "u_joint", float(u[i, j]), -d.u_joint_limit, d.u_joint_limit, unit="rad")
+    if sph is not None:
+        for i in range(6):
+            if sph[i] > d.spherical_joint_limit:
+                return WorkspaceError(i, "spherical_joint", float(sph[i]), 0.0, d.spherical_joint_limit, unit="rad")
+    return None
 
 
 def _base_rows(s) -> np.ndarray:
@@ -538,6 +563,7 @@ class _ReducedDynamics:
         rk, st, m, d, cf, ci = self.rk, self.state, self._m, self._d, self._cf, self._ci
         ws, crba, rnea = st.ws, pin.crba, pin.rnea
         last = self._last
+        self._last = self._last_base = self.checked = None  # rk and ws change below: valid again only at the end
         if last is not None and last[0] is q and last[1] is v and self._last_base is base0:
             fresh = False  # rk's x, V and the workspace's tree state are this state already
         else:
@@ -675,13 +701,18 @@ def simulate(
             ref = Reference.unchecked(r_pose[k], r_twist[k], r_acc[k])
             u = update(meas, ref) if update is not None else zero6
             if delay_samples:
-                pending.append(np.asarray(u, dtype=float))
+                pending.append(np.array(u, dtype=float))  # a copy: a controller may reuse its output buffer
                 u = pending.pop(0)
             if saturation is not None:
                 u = np.clip(u, -saturation, saturation)
+        if type(u) is not np.ndarray or u.dtype != np.float64:
+            u = np.asarray(u, dtype=float)
+        if u.shape != (6,):
+            res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
+            raise SimulationError(f"the controller returned servo moments of shape {u.shape}, expected (6,)", res)
         pose_rec[k], twist_rec[k], u_rec[k] = pose, twist, u
         controlled[k] = not clamped
-        if not np.isfinite(u @ u):
+        if not np.isfinite(u).all():
             res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
             raise SimulationError(f"the controller returned non-finite servo moments at t = {t:.6f} s: {u}", res)
         if clamped:

@@ -17,8 +17,8 @@ coordinates (:func:`closure_error`), the limit test on the kernel's per-leg valu
 the packed entry points of the real-time loops (:func:`tree_state_poses`, :func:`tree_state_packed`).
 :mod:`hexapod_pin.loop_kernel` builds the controller's and the plant's compiled steps on them.
 
-Outputs are written into caller-owned arrays (no allocation per call). Nothing here checks limits or values:
-the callers do (:mod:`hexapod_pin.workspace`, the plant's checks).
+Outputs are written into caller-owned arrays (only small scratch arrays are allocated). Nothing here checks
+limits or values: the callers do (:mod:`hexapod_pin.workspace`, the plant's checks).
 """
 
 from __future__ import annotations

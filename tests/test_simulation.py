@@ -29,6 +29,7 @@ from hexapod_pin import (
     simulate,
 )
 from hexapod_pin.control import Controller
+from hexapod_pin.kinematics import inverse_kinematics
 from hexapod_pin.simulation import SimulationError
 from hexapod_pin.trajectories import Motion, tilt_for_border_displacement
 
@@ -567,3 +568,93 @@ def test_save_load_round_trip_is_exact(study_run, stroke_runs, tmp_path):
         _assert_equal_results(back, r)
         assert _metrics(back) == _metrics(r)
     print(f"save/load: {len(study_run.t)} and {len(stroke_runs[1].t)} samples, events {stroke_runs[1].events}")
+
+
+# ---------------------------------------------------------------------------------------------- 6. the reduced step
+
+
+class _ListController(StabilizationTracking):
+    """Eq. (7) returning a plain list (a user's controller need not return numpy arrays)."""
+
+    def update(self, m, ref):
+        return super().update(m, ref).tolist()
+
+
+class _WrongShape(Controller):
+    name = "wrong shape"
+
+    def update(self, m, ref):
+        return np.zeros(5)
+
+
+def test_controller_outputs_are_converted_or_refused(design, internal):
+    a = simulate(Plant(design, dt=1e-3), StabilizationTracking(internal), duration=0.02)
+    b = simulate(Plant(design, dt=1e-3), _ListController(internal), duration=0.02)
+    assert np.array_equal(a.servo_moments, b.servo_moments)
+    with pytest.raises(SimulationError, match="shape"):
+        simulate(Plant(design, dt=1e-3), _WrongShape(internal), duration=0.01)
+
+
+def test_reduced_step_cache_is_exact_and_survives_a_failed_step(design):
+    """Continuing from the last step's arrays (cached end state) equals a fresh plant; a step that fails part-way
+    leaves no stale cache behind."""
+    base = BandLimitedNoise(range(6), SMALL_NOISE, duration=1.0, seed=13)
+    u = np.full(6, 0.2)
+
+    def run(plant, steps, poison=False):
+        plant.prepare_base(base, 0.1)
+        q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
+        for k in range(steps):
+            if poison and k == 2:
+                with pytest.raises(ValueError):
+                    plant.step(q, v, k * 1e-3, np.zeros(5), base)
+            q, v, _ = plant.step(q, v, k * 1e-3, u, base)
+        return q, v
+
+    q1, v1 = run(Plant(design, dt=1e-3), 5)
+    q2, v2 = run(Plant(design, dt=1e-3), 5, poison=True)
+    plant = Plant(design, dt=1e-3)  # the same steps, each from fresh copies (no cache hit)
+    plant.prepare_base(base, 0.1)
+    q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
+    for k in range(5):
+        q, v, _ = plant.step(q.copy(), v.copy(), k * 1e-3, u, base)
+    for x, y in ((q1, q), (v1, v), (q2, q), (v2, v)):
+        assert np.max(np.abs(x - y)) <= 1e-13
+    with pytest.raises(ValueError):  # the returned state is read-only: the cache relies on it
+        q1[0] = 0.0
+
+
+@pytest.mark.parametrize("spindle", ["mimic", "armature"])
+def test_reduced_plant_on_the_other_spindle_models(design, internal, small_noise, spindle):
+    """The mimic model is exact like the helical one; the armature model drops the spindles' gyroscopic terms."""
+    ref = Circle(height=float(design.home_pose[2]), **CIRCLE)
+    runs = {
+        s: simulate(
+            Plant(design, dt=1e-3, spindle=s),
+            StabilizationTracking(internal),
+            duration=0.25,
+            reference=ref,
+            base=small_noise,
+        )
+        for s in ("helical", spindle)
+    }
+    diff = float(np.max(np.abs(runs[spindle].pose - runs["helical"].pose)))
+    print(f"reduced plant, {spindle} against helical over 0.25 s: {diff:.1e} m")
+    assert diff <= (1e-10 if spindle == "mimic" else 1e-6)
+    assert runs[spindle].closure_error.max() <= REDUCED_CLOSURE_TOL
+
+
+def test_spherical_joint_limit_stops_the_reduced_plant_within_the_step(design, internal):
+    """With a plant step finer than the control period, a cone angle beyond its limit is caught at the step."""
+    limit, amplitude, frequency = 0.1, 0.2, 1.0  # [rad], [rad], [Hz]: alpha swings the cone angles past 0.1 rad
+    tight = dataclasses.replace(design, spherical_joint_limit=limit)
+    ctrl = StabilizationTracking(InternalModel.full(tight))
+    reference = Sinusoid(tight.home_pose, dof=3, amplitude=amplitude, frequency=frequency)
+    with pytest.raises(WorkspaceError) as info:
+        simulate(Plant(tight, dt=2.5e-4), ctrl, duration=1.0, reference=reference)
+    assert info.value.limit == "spherical_joint"
+    r = info.value.result
+    overshoot = float(np.max(inverse_kinematics(tight, r.pose[-1]).spherical_joint_angles)) - limit
+    rate = 2 * np.pi * frequency * amplitude  # the largest alpha rate [rad/s]
+    print(f"spherical limit: stopped at t = {r.t[-1]:.5f} s, {overshoot:.1e} rad beyond the limit")
+    assert 0.0 < overshoot <= 1.2 * rate * 2.5e-4  # within one plant step (a per-sample check allows 4)

@@ -144,8 +144,13 @@ def test_sample_state_refuses_wrong_shapes(design):
         st.update_pose(design.home_pose, np.zeros(7), z)
     with pytest.raises(InputError, match="expected shape"):
         st.update_pose(design.home_pose, z, z, np.zeros(6), np.zeros(3), z)
-    with pytest.raises(InputError, match="platform state"):
+    with pytest.raises(InputError, match="V: expected shape"):
         st.update(np.eye(3), np.zeros(3), np.zeros(7), z)
+    with pytest.raises(InputError, match="q: expected shape"):
+        HexapodModel(design).max_closure_error(np.zeros(25))
+    f32 = design.home_pose.astype(np.float32)  # converted, not silently compiled for another type
+    a = st.update_pose(f32, z, z).q.copy()
+    assert np.array_equal(a, st.update_pose(design.home_pose, z, z).q)
 
 
 def test_compiled_log3_matches_pinocchio_up_to_pi():
@@ -173,3 +178,44 @@ def test_pd_command_equals_the_numpy_pose_error(design):
         pd_command(ref, Vr, Ar, pose, V, g.K_P, g.K_D, out)
         expected = Ar + g.K_D * (Vr - V) + g.K_P * pose_error(ref, pose)
         assert np.max(np.abs(out - expected)) <= 1e-12 * np.max(np.abs(expected))
+
+
+@pytest.mark.parametrize("spindle", ["mimic", "helical", "armature"])
+@pytest.mark.parametrize("moving_base", [False, True])
+def test_compiled_closure_error_equals_pinocchios_kinematics(design, spindle, moving_base):
+    """The tree's forward map of the joint coordinates against Pinocchio's frames, also off the closures."""
+    rng = np.random.default_rng(67)
+    model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
+    q0 = model.configuration(design.home_pose + 0.01, np.full(6, 0.01) if moving_base else None)[0]
+    for k in range(20):
+        q = q0.copy()
+        if k:
+            q[model.leg_q.ravel()] += rng.normal(size=18) * 1e-3
+        assert abs(model.max_closure_error(q) - model.closure_error(q).max()) <= 1e-15
+
+
+@pytest.mark.parametrize("given", ["twist", "acceleration", "both"])
+def test_sample_path_honours_a_base_twist_without_a_base_pose(design, given):
+    """A missing base pose is the base at rest at {I} on its own: its twist and acceleration still count."""
+    model = HexapodModel(design)
+    rng = np.random.default_rng(68)
+    V, A, Vb, Ab = rng.normal(size=(4, 6))
+    Vb = Vb if given in ("twist", "both") else None
+    Ab = Ab if given in ("acceleration", "both") else None
+    ref = dynamics.inverse_dynamics(model, design.home_pose, V, A, None, Vb, Ab).F[0]
+    F = SampleDynamics(model).inverse_dynamics(design.home_pose, V, A, None, Vb, Ab)
+    assert np.max(np.abs(F - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+def test_dynamics_read_the_models_gravity_at_call_time(design):
+    """The gravity shortcut and the parallel rnea's model pool follow a changed model.gravity."""
+    model = HexapodModel(design)
+    p = design.home_pose + np.zeros((20, 6))
+    z = np.zeros((20, 6))
+    before = dynamics.inverse_dynamics(model, p, z, z).F
+    model.model.gravity = pin.Motion.Zero()
+    for n in (1, 20):  # the per-sample loop and the pooled batch
+        res = dynamics.inverse_dynamics(model, p[:n], z[:n], z[:n])
+        assert np.max(np.abs(res.F)) <= 1e-9 and np.max(np.abs(res.g)) <= 1e-9
+    model.model.gravity = pin.Motion(np.array([0.0, 0.0, -9.80665, 0.0, 0.0, 0.0]))
+    assert np.max(np.abs(dynamics.inverse_dynamics(model, p, z, z).F - before)) <= 1e-9
