@@ -436,12 +436,17 @@ class HexapodModel:
     def compiled_arrays(
         self, p: np.ndarray, V: np.ndarray, A: np.ndarray, z: np.ndarray, Vb: np.ndarray, Ab: np.ndarray
     ) -> tuple[np.ndarray, ...]:
-        """The compiled kernel over validated batches ``(N, 6)`` (base states zero for a fixed base).
+        """The compiled kernel over batches ``(N, 6)`` of finite values (base states zero for a fixed base; shapes
+        are checked here, values by the public functions).
 
         Returns ``q (N, nq)``, ``v, a (N, nv)``, ``S_P, S_B (N, nv, 6)``, ``J_p, J_B (N, 6, 6)`` and the per-leg
         values ``legs (N, 6, 5)`` (see :class:`SampleState`).
         """
         n, nv = p.shape[0], self.nv
+        for name, x in (("pose", p), ("twist", V), ("acceleration", A), ("base_pose", z), ("base_twist", Vb),
+                        ("base_acceleration", Ab)):  # fmt: skip
+            if x.shape != (n, 6):  # the compiled kernel does not check bounds
+                raise InputError(f"{name}: expected shape ({n}, 6), got {x.shape}")
         q, v, a = np.zeros((n, self.nq)), np.zeros((n, nv)), np.zeros((n, nv))
         S_P, S_B = np.zeros((n, nv, 6)), np.zeros((n, nv, 6))
         J_p, J_B, legs = np.empty((n, 6, 6)), np.empty((n, 6, 6)), np.empty((n, 6, LEG_COLUMNS))
