@@ -524,6 +524,7 @@ class _ReducedDynamics:
         self._last: tuple | None = None  # (q, v, V): the tree state returned by the last step and its twist
         self._last_base: np.ndarray | None = None  # the base row of that state
         self.checked: np.ndarray | None = None  # the last state found within every limit
+        self.cache_hits = 0  # steps that continued from the last one's end state (a diagnostic for the tests)
 
     def is_last(self, q: np.ndarray) -> bool:
         """Whether ``q`` is the tree state returned by the last step (whose kernel outputs are in ``state``)."""
@@ -562,10 +563,11 @@ class _ReducedDynamics:
         """
         rk, st, m, d, cf, ci = self.rk, self.state, self._m, self._d, self._cf, self._ci
         ws, crba, rnea = st.ws, pin.crba, pin.rnea
-        last = self._last
+        last, last_base = self._last, self._last_base
         self._last = self._last_base = self.checked = None  # rk and ws change below: valid again only at the end
-        if last is not None and last[0] is q and last[1] is v and self._last_base is base0:
+        if last is not None and last[0] is q and last[1] is v and last_base is base0:
             fresh = False  # rk's x, V and the workspace's tree state are this state already
+            self.cache_hits += 1
         else:
             fresh = True
             x, V = self.platform(q, v)

@@ -603,21 +603,25 @@ def test_reduced_step_cache_is_exact_and_survives_a_failed_step(design):
 
     def run(plant, steps, poison=False):
         plant.prepare_base(base, 0.1)
-        q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
+        q, v = q0, v0 = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
         for k in range(steps):
-            if poison and k == 2:
+            if poison and k == 2:  # another state, bad moments: fails after the buffers took the other state
                 with pytest.raises(ValueError):
-                    plant.step(q, v, k * 1e-3, np.zeros(5), base)
+                    plant.step(q0.copy(), v0.copy(), 0.0, np.zeros(5), base)
             q, v, _ = plant.step(q, v, k * 1e-3, u, base)
         return q, v
 
-    q1, v1 = run(Plant(design, dt=1e-3), 5)
-    q2, v2 = run(Plant(design, dt=1e-3), 5, poison=True)
+    cached, poisoned = Plant(design, dt=1e-3), Plant(design, dt=1e-3)
+    q1, v1 = run(cached, 5)
+    q2, v2 = run(poisoned, 5, poison=True)
+    assert cached._reduced.cache_hits == 4  # every step after the first continued from the last one's end state
+    assert poisoned._reduced.cache_hits == 3  # the step after the failed one started afresh
     plant = Plant(design, dt=1e-3)  # the same steps, each from fresh copies (no cache hit)
     plant.prepare_base(base, 0.1)
     q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
     for k in range(5):
         q, v, _ = plant.step(q.copy(), v.copy(), k * 1e-3, u, base)
+    assert plant._reduced.cache_hits == 0
     for x, y in ((q1, q), (v1, v), (q2, q), (v2, v)):
         assert np.max(np.abs(x - y)) <= 1e-13
     with pytest.raises(ValueError):  # the returned state is read-only: the cache relies on it
