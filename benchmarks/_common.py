@@ -63,3 +63,26 @@ def write_report(out: Path, name: str, result: dict, table: str) -> None:
     )
     (out / f"{name}.md").write_text(table + footer)
     print(table + footer)
+
+
+def profile_table(f: Callable[[], object], per: int, unit: str, top: int = 10) -> str:
+    """cProfile of one ``f()`` call as a markdown table of the ``top`` self times, per ``unit`` (``per`` of them
+    in the call: samples, steps). Pinocchio's Boost.Python calls count as their Python caller's self time."""
+    import cProfile
+    import pstats
+
+    prof = cProfile.Profile()
+    prof.enable()
+    f()
+    prof.disable()
+    st = pstats.Stats(prof)
+    total = sum(v[2] for v in st.stats.values())
+    rows = sorted(st.stats.items(), key=lambda kv: -kv[1][2])[:top]
+    lines = [
+        f"| function | calls per {unit} | self [us per {unit}] | self [%] |",
+        "| --- | ---: | ---: | ---: |",
+    ]
+    for (file, line, fn), (_, nc, tt, _, _) in rows:
+        where = f"{Path(file).name}:{line}({fn})" if line else fn
+        lines.append(f"| `{where}` | {nc / per:.3g} | {1e6 * tt / per:.2f} | {100 * tt / total:.1f} |")
+    return "\n".join(lines)

@@ -19,7 +19,7 @@ import statistics
 import time
 from pathlib import Path
 
-from _common import RESULTS, write_report
+from _common import RESULTS, profile_table, write_report
 
 from hexapod_pin.studies import StudyConfig, run_study
 
@@ -84,7 +84,23 @@ def main(argv: list[str] | None = None) -> dict:
         "tree state, one crba, one rnea and a compiled 6 x 6 solve), one controller step (one rnea) and the "
         "per-sample checks and records.",
     ]
-    result = {"rows": rows, "target": TARGET_REAL_TIME_FACTOR, "verdict": verdict, "repeats": args.repeats}
+    cfg = StudyConfig(study="tracking", duration=args.duration, clamp_until=0.0, settle=0.0, delay_samples=1)
+    samples = round(args.duration * cfg.rate)
+    profile = profile_table(lambda: run_study(cfg), samples, "sample", top=14)
+    lines += [
+        "",
+        f"Where the time goes: cProfile of study 2 under control ({args.duration:g} s; the plant's `step` holds its "
+        "eight Pinocchio calls per RK4 step, the controller's `generalized_force` its `rnea`):",
+        "",
+        profile,
+    ]
+    result = {
+        "rows": rows,
+        "target": TARGET_REAL_TIME_FACTOR,
+        "verdict": verdict,
+        "repeats": args.repeats,
+        "profile": profile,
+    }
     write_report(args.out, "closed_loop", result, "\n".join(lines))
     return result
 

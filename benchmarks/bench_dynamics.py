@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS, median_time, write_report
+from _common import RESULTS, median_time, profile_table, write_report
 
 from hexapod_pin import HexapodDesign, HexapodModel, newton_euler
 from hexapod_pin import dynamics as pin_dynamics
@@ -78,7 +78,18 @@ def main(argv: list[str] | None = None) -> dict:
     exact = [r for r in rows if r["model"] != "armature"]
     worst = min(r["speedup_pinocchio_over_ne"] for r in exact)
     verdict = "met" if worst >= TARGET_SPEEDUP else "missed"
-    result = {"rows": rows, "repeats": args.repeats, "target_speedup": TARGET_SPEEDUP, "verdict": verdict}
+    n_prof = max(args.sizes)
+    prof_states = random_states(design, n_prof, seed=n_prof)
+    profile = profile_table(
+        lambda: pin_dynamics.inverse_dynamics(models["mimic"], *prof_states, check_workspace=False), n_prof, "sample"
+    )
+    result = {
+        "rows": rows,
+        "repeats": args.repeats,
+        "target_speedup": TARGET_SPEEDUP,
+        "verdict": verdict,
+        "profile": profile,
+    }
     lines = [
         "| N | Pinocchio model | Pinocchio [us/sample] | NE [us/sample] | NE / Pinocchio "
         "| Pinocchio with checks [us/sample] | max rel. error vs NE |",
@@ -95,6 +106,11 @@ def main(argv: list[str] | None = None) -> dict:
         f"Target: the exact models (mimic, helical) at least {TARGET_SPEEDUP:.0f} x faster than Newton-Euler at "
         f"every N, agreeing to 1e-9: {verdict} (slowest {worst:.2f} x; largest error "
         f"{max(r['max_relative_error'] for r in exact):.1e}). The armature model is an approximation (error shown).",
+        "",
+        f"Where the time goes: cProfile of one mimic call at N = {n_prof} (`_result` holds the `crba` loop; "
+        "`rneaInParallel` is one C++ call for the batch):",
+        "",
+        profile,
     ]
     write_report(args.out, "dynamics", result, "\n".join(lines))
     result["info"] = json.loads((args.out / "dynamics.json").read_text())["info"]
