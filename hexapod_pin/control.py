@@ -38,7 +38,8 @@ from .dynamics import DynamicsResult, SampleDynamics, platform_dynamics
 from .errors import InputError
 from .loop_kernel import add_body_velocity_terms, pd_command, servo_moments
 from .model import HexapodModel
-from .rotations import cross, rotation_matrix
+from .rotations import rotation_matrix
+from .tree_kernel import rotation_from_cardan
 
 #: The default control rate [Hz], usual for such drives.
 DEFAULT_RATE = 1000.0
@@ -236,15 +237,16 @@ class InternalModel:
         return rhs, sd.state.J_p
 
     def _platform_velocity_terms(self, pose: np.ndarray, twist: np.ndarray) -> np.ndarray:
-        """Eq. (28)'s velocity terms of the platform alone: ``[m w x (w x s); w x (Theta_O w)]`` in {I}."""
-        body = self._platform
-        R = rotation_matrix(pose[:, 3:])
-        w = twist[:, 3:]
-        s = np.einsum("nij,j->ni", R, body.com)
-        theta_O = R @ body.inertia_about_origin() @ np.swapaxes(R, -1, -2)
-        lin = body.mass * cross(w, cross(w, s))
-        ang = cross(w, np.einsum("nij,nj->ni", theta_O, w))
-        return np.concatenate([lin, ang], axis=-1)
+        """Eq. (28)'s velocity terms of the platform alone: ``[m w x (w x s); w x (Theta_O w)]`` in {I}, ``(N, 6)``
+        (:func:`~hexapod_pin.loop_kernel.add_body_velocity_terms` per sample)."""
+        pose = np.ascontiguousarray(pose, dtype=float)
+        twist = np.ascontiguousarray(twist, dtype=float)
+        G = np.zeros((pose.shape[0], 6))
+        R = np.empty((3, 3))
+        for k in range(pose.shape[0]):
+            rotation_from_cardan(pose[k, 3:], R)
+            add_body_velocity_terms(R, self._com_M, self._theta_M, self._mass, twist[k], G[k])
+        return G
 
 
 def pose_error(reference_pose: np.ndarray, pose: np.ndarray) -> np.ndarray:

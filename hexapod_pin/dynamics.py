@@ -293,8 +293,6 @@ class SampleDynamics:
         self.model = model
         self.state = model.sample_state()
         self._m, self._d = model.model, model.data
-        nv = model.nv
-        self._zero = np.zeros(nv)
         self._zero6 = np.zeros(6)
         self._no_gravity = np.zeros(0)
         self._rhs = np.zeros(6)

@@ -377,29 +377,12 @@ class HexapodModel:
         m, d = self.model, self.data
         # Free-flyer local velocities and accelerations: v = [R^T t_dot; R^T omega],
         # a = [R^T t_ddot - (R^T omega) x (R^T t_dot); R^T omega_dot].
-        RtP = np.swapaxes(legs.R_IM, -1, -2)
-        RtB = np.swapaxes(legs.R_IB, -1, -2)
         S_P = np.zeros((n, nv, 6))
         S_B = np.zeros((n, nv, 6))
-        v = np.zeros((n, nv))
         a = np.zeros((n, nv))
-        pv = slice(self.platform_v, self.platform_v + 6)
-        S_P[:, self.platform_v : self.platform_v + 3, :3] = RtP
-        S_P[:, self.platform_v + 3 : self.platform_v + 6, 3:] = RtP
-        v[:, pv] = _local(RtP, V)
-        a[:, pv] = _local(RtP, A)
-        a[:, self.platform_v : self.platform_v + 3] -= cross(
-            v[:, self.platform_v + 3 : pv.stop], v[:, self.platform_v : self.platform_v + 3]
-        )
+        _free_flyer_rows(np.swapaxes(legs.R_IM, -1, -2), V, A, self.platform_v, S_P, a)
         if self.moving_base:
-            bv = slice(self.base_v, self.base_v + 6)
-            S_B[:, self.base_v : self.base_v + 3, :3] = RtB
-            S_B[:, self.base_v + 3 : self.base_v + 6, 3:] = RtB
-            v[:, bv] = _local(RtB, Vb)
-            a[:, bv] = _local(RtB, Ab)
-            a[:, self.base_v : self.base_v + 3] -= cross(
-                v[:, self.base_v + 3 : bv.stop], v[:, self.base_v : self.base_v + 3]
-            )
+            _free_flyer_rows(np.swapaxes(legs.R_IB, -1, -2), Vb, Ab, self.base_v, S_B, a)
         if method == "kinematic":
             self._leg_rows(legs, V, Vb, S_P, S_B, a)
             v = np.einsum("nij,nj->ni", S_P, V) + np.einsum("nij,nj->ni", S_B, Vb)
@@ -585,9 +568,12 @@ class HexapodModel:
                 U += inertia.mass * float(grav @ d.oMi[j].act(inertia.lever))
         return 0.5 * float(v @ M_t @ v), U
 
-    def gravity_vector(self) -> np.ndarray:
-        """The model's gravity ``(3,)`` in {I} [m/s^2], read now (``model.gravity`` may be changed after building)."""
-        return np.array(self.model.gravity.linear, dtype=float)
+    def mechanical_energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """Kinetic plus potential energy [J] of one state: :meth:`energy` summed, in one Pinocchio call
+        (``computeMechanicalEnergy``) where the model allows it."""
+        if self.spindle == "mimic":
+            return sum(self.energy(q, v))
+        return float(pin.computeMechanicalEnergy(self.model, self.data, q, v))
 
     def max_closure_error(self, q: np.ndarray) -> float:
         """The largest tip-anchor distance [m] of one tree configuration ``(nq,)``, by the compiled forward map of
@@ -805,6 +791,16 @@ def _real(x: object, shape: tuple[int, ...], name: str) -> np.ndarray:
     if a.shape != shape:
         raise InputError(f"{name}: expected shape {shape}, got {a.shape}")
     return a
+
+
+def _free_flyer_rows(Rt: np.ndarray, V: np.ndarray, A: np.ndarray, iv: int, S: np.ndarray, a: np.ndarray) -> None:
+    """A free-flyer's rows of ``S`` (``diag(R^T, R^T)``) and its Pinocchio acceleration in ``a`` (in place), batched:
+    ``a = [R^T t_ddot - (R^T omega) x (R^T t_dot); R^T omega_dot]`` (the spatial acceleration in its own frame)."""
+    S[:, iv : iv + 3, :3] = Rt
+    S[:, iv + 3 : iv + 6, 3:] = Rt
+    v = _local(Rt, V)
+    a[:, iv : iv + 6] = _local(Rt, A)
+    a[:, iv : iv + 3] -= cross(v[:, 3:], v[:, :3])
 
 
 def _local(Rt: np.ndarray, V: np.ndarray) -> np.ndarray:

@@ -292,16 +292,16 @@ class Plant:
         self._base_row_views = list(self._base_rows)
         self._base_motion = base
 
+    def _base_index(self, base: Motion, t: float, ahead: int = 0) -> int | None:
+        """Index of ``t`` in the base table (``ahead`` more half-steps must be in it too), ``None`` off its grid."""
+        i = round(t / (0.5 * self.dt))
+        on_grid = abs(i * 0.5 * self.dt - t) < 1e-9 * self.dt
+        return i if self._base_motion is base and on_grid and i + ahead < len(self._base_row_views) else None
+
     def _base_at(self, base: Motion, t: float) -> np.ndarray:
         """The base row ``(24,)`` at ``t``: rotation, origin, twist and acceleration in {I} (tabulated on the grid)."""
-        table = getattr(self, "_base_rows", None)
-        i = round(t / (0.5 * self.dt))
-        if (
-            table is not None
-            and self._base_motion is base
-            and i < table.shape[0]
-            and abs(i * 0.5 * self.dt - t) < 1e-9 * self.dt
-        ):
+        i = self._base_index(base, t)
+        if i is not None:
             return self._base_row_views[i]  # the same object for the same time (the reduced step's cache key)
         return _base_rows(base.sample(t))[0]
 
@@ -381,12 +381,11 @@ class Plant:
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """One integration step from ``t``; returns the new ``q``, ``v`` and the work done over the step [J]."""
         if self.formulation == "reduced":
-            i = round(t / (0.5 * self.dt))
-            views = self._base_row_views if self._base_motion is base else None
-            if views is not None and i + 2 < len(views) and abs(i * 0.5 * self.dt - t) < 1e-9 * self.dt:
-                b0, b1, b2 = views[i], views[i + 1], views[i + 2]  # on the table's grid (the usual case)
+            i = self._base_index(base, t, ahead=2)
+            if i is not None:
+                b0, b1, b2 = self._base_row_views[i : i + 3]  # on the table's grid (the usual case)
             else:
-                b0, b1, b2 = (_base_rows(base.sample(t + c * self.dt))[0] for c in (0.0, 0.5, 1.0))
+                b0, b1, b2 = (self._base_at(base, t + c * self.dt) for c in (0.0, 0.5, 1.0))
             return self._reduced.step(q, v, t, servo_moments, b0, b1, b2, self.dt, self.integrator)
         dt = self.dt
         q, v = q.copy(), v.copy()
@@ -423,11 +422,8 @@ class Plant:
         return self.model.max_closure_error(q)
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
-        """Kinetic plus potential energy of the tree [J] (:meth:`HexapodModel.energy`, in one Pinocchio call)."""
-        if self.model.spindle == "mimic":  # Pinocchio's energy functions reject mimic joints
-            T, U = self.model.energy(q, v)
-            return T + U
-        return float(pin.computeMechanicalEnergy(self.model.model, self.model.data, q, v))
+        """Kinetic plus potential energy of the tree [J] (:meth:`HexapodModel.mechanical_energy`)."""
+        return self.model.mechanical_energy(q, v)
 
     def check_joint_limits(self, q: np.ndarray) -> WorkspaceError | None:
         """The joint limits of a tree configuration (cheap: run after every step).

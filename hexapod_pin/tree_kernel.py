@@ -303,10 +303,11 @@ def closure_error(
     R = np.empty((3, 3))
     R_B = np.eye(3)
     quaternion_to_rotation(q, pq + 3, R)
-    tBx, tBy, tBz = 0.0, 0.0, 0.0
+    tB = np.zeros(3)
     if bq >= 0:
         quaternion_to_rotation(q, bq + 3, R_B)
-        tBx, tBy, tBz = q[bq], q[bq + 1], q[bq + 2]
+        tB[:] = q[bq : bq + 3]
+    p = np.empty(3)
     worst = 0.0
     for i in range(6):
         th1, th2 = q[leg_q[i, 0]], q[leg_q[i, 1]]
@@ -315,32 +316,15 @@ def closure_error(
         c1, s1, c2, s2 = math.cos(th1), math.sin(th1), math.cos(th2), math.sin(th2)
         # Rx(th1) Ry(th2) e_z = (s2, -s1 c2, c1 c2)
         lx, ly, lz = b * s2, -b * s1 * c2, b * c1 * c2
-        px = base_anchors[i, 0] + R_BU[i, 0, 0] * lx + R_BU[i, 0, 1] * ly + R_BU[i, 0, 2] * lz
-        py = base_anchors[i, 1] + R_BU[i, 1, 0] * lx + R_BU[i, 1, 1] * ly + R_BU[i, 1, 2] * lz
-        pz = base_anchors[i, 2] + R_BU[i, 2, 0] * lx + R_BU[i, 2, 1] * ly + R_BU[i, 2, 2] * lz
-        ox, oy, oz = platform_anchors[i, 0], platform_anchors[i, 1], platform_anchors[i, 2]
-        dx = tBx + R_B[0, 0] * px + R_B[0, 1] * py + R_B[0, 2] * pz - q[pq] - R[0, 0] * ox - R[0, 1] * oy - R[0, 2] * oz
-        dy = (
-            tBy
-            + R_B[1, 0] * px
-            + R_B[1, 1] * py
-            + R_B[1, 2] * pz
-            - q[pq + 1]
-            - R[1, 0] * ox
-            - R[1, 1] * oy
-            - R[1, 2] * oz
-        )
-        dz = (
-            tBz
-            + R_B[2, 0] * px
-            + R_B[2, 1] * py
-            + R_B[2, 2] * pz
-            - q[pq + 2]
-            - R[2, 0] * ox
-            - R[2, 1] * oy
-            - R[2, 2] * oz
-        )
-        worst = max(worst, math.sqrt(dx * dx + dy * dy + dz * dz))
+        for r in range(3):  # the tip in {B}: u_i + R_BU_i l
+            p[r] = base_anchors[i, r] + R_BU[i, r, 0] * lx + R_BU[i, r, 1] * ly + R_BU[i, r, 2] * lz
+        err2 = 0.0
+        for r in range(3):  # tip in {I} minus anchor in {I}
+            tip = tB[r] + R_B[r, 0] * p[0] + R_B[r, 1] * p[1] + R_B[r, 2] * p[2]
+            anchor = q[pq + r] + R[r, 0] * platform_anchors[i, 0] + R[r, 1] * platform_anchors[i, 1]
+            anchor += R[r, 2] * platform_anchors[i, 2]
+            err2 += (tip - anchor) ** 2
+        worst = max(worst, math.sqrt(err2))
     return worst
 
 
