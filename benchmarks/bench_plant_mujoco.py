@@ -59,7 +59,7 @@ from scipy.integrate import solve_ivp
 import hexapod_pin
 from hexapod_pin import FixedPose, HexapodDesign, HexapodModel, Plant, forward_dynamics, inverse_dynamics, mjcf
 from hexapod_pin.kinematics import inverse_kinematics
-from hexapod_pin.loop_kernel import RK_X, rk_end, rk_rates, tree_state_rk
+from hexapod_pin.loop_kernel import RK_X, rk_begin, rk_end, rk_rates, tree_state_rk
 from hexapod_pin.rotations import omega_to_angle_rates, rotation_matrix
 from hexapod_pin.simulation import MAX_BAUMGARTE_STEP
 
@@ -368,9 +368,13 @@ def breakdown(design: HexapodDesign, dt: float, exc: Excitation, calls: int, rep
             "rk_rates",
             _calls(lambda: rk_rates(rk, 0, -1.0, M_t, h, row, row, cf, ci, st.ws)),
         ),
-        "rk_end (compiled Euler update and the end state's tree state)": (
+        "rk_begin (compiled: servo forces, first stage state)": (
+            "rk_begin",
+            _calls(lambda: rk_begin(rk_scratch, exc.u0, red._pitch)),
+        ),
+        "rk_end (compiled Euler update, the end state's tree state and its checks)": (
             "rk_end",
-            _calls(lambda: rk_end(rk_scratch, dt, False, row, cf, ci, ws_scratch)),
+            _calls(lambda: rk_end(rk_scratch, dt, False, row, cf, ci, ws_scratch, red.limits)),
         ),
         STEP_REDUCED: (None, plant_stepper(Plant(design, dt=dt, integrator="euler"), calls, repeats, exc.u0)),
         "tree: HexapodModel.constrained_dynamics (KKT)": (

@@ -21,19 +21,25 @@ import numpy as np
 from numba import njit
 
 from .tree_kernel import (
+    LEG_B,
     LEG_B_DOT,
     _cross,
     _views,
     cardan_from_rotation,
+    closure_error,
     quaternion_to_rotation,
     rotation_from_cardan,
     tree_state_packed,
+    within_limits,
     workspace_offsets,
 )
 
 # The reduced plant's RK4 buffer:
-#   rk (float): x (7), V (6), xs (7), Vs (6), kx (4 x 7), kv (4 x 6), power (2), F (6): one step's state.
-RK_X, RK_V, RK_XS, RK_VS, RK_KX, RK_KV, RK_POWER, RK_F, RK_SIZE = 0, 7, 13, 20, 26, 54, 78, 80, 86
+#   rk (float): x (7), V (6), xs (7), Vs (6), kx (4 x 7), kv (4 x 6), power (2), F (6), status (1): one step.
+RK_X, RK_V, RK_XS, RK_VS, RK_KX, RK_KV, RK_POWER, RK_F, RK_STATUS, RK_SIZE = 0, 7, 13, 20, 26, 54, 78, 80, 86, 87
+#: ``rk[RK_STATUS]`` after :func:`rk_end`: the end state is finite and within every limit, is not finite, or is
+#: beyond a stroke, U-joint or spherical-joint limit.
+STATUS_OK, STATUS_NON_FINITE, STATUS_LIMIT = 0.0, 1.0, 2.0
 
 
 @njit(cache=True)
@@ -260,7 +266,7 @@ def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
     kv = rk[RK_KV + 6 * i : RK_KV + 6 * i + 6]
     xs, Vs = rk[RK_XS:RK_VS], rk[RK_VS:RK_KX]
     power = np.empty(2)
-    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_SIZE], base[12:18], kv, power)
+    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_STATUS], base[12:18], kv, power)
     rk[RK_POWER] = power[0] + power[1]
     if i == 0:
         rk[RK_POWER + 1] = 0.0
@@ -272,10 +278,25 @@ def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
 
 
 @njit(cache=True)
-def rk_end(rk, dt, rk4, base, cf, ci, ws) -> float:
+def rk_begin(rk, servo_moments, pitch) -> None:
+    """Start a step from ``rk``'s state ``x, V``: the servo forces ``F = servo_moments / pitch`` and the first
+    stage state ``xs, Vs = x, V`` (whose tree state the caller has put in the workspace)."""
+    for i in range(6):
+        rk[RK_F + i] = servo_moments[i] / pitch
+    for i in range(13):
+        rk[RK_XS + i] = rk[RK_X + i]
+
+
+@njit(cache=True)
+def rk_end(rk, dt, rk4, base, cf, ci, ws, limits) -> float:
     """End a step: ``x, V`` advanced (RK4 combination if ``rk4``, else semi-implicit Euler from stage 0), the tree
     state at the new ``x, V`` and ``base`` into ``ws``; returns the work of servos and base over the step [J]
-    (the RK4-weighted stage powers accumulated by :func:`rk_rates` in ``rk``'s power slots)."""
+    (the RK4-weighted stage powers accumulated by :func:`rk_rates` in ``rk``'s power slots).
+
+    ``rk[RK_STATUS]`` receives the end state's status: :data:`STATUS_NON_FINITE` if ``x``, ``V`` or the tree's
+    ``q, v`` hold a NaN or an infinity, else :data:`STATUS_LIMIT` if a leg is beyond ``limits (4,)`` (stroke
+    ``b_min, b_max`` [m], U-joint and spherical-joint limits [rad]; :func:`within_limits`), else :data:`STATUS_OK`.
+    """
     if rk4:
         rk_finish(rk, dt)
         work = dt / 6.0 * rk[RK_POWER + 1]
@@ -283,7 +304,42 @@ def rk_end(rk, dt, rk4, base, cf, ci, ws) -> float:
         rk_euler(rk, dt)
         work = dt * rk[RK_POWER + 1]
     tree_state_rk(rk, RK_X, base, cf, ci, ws)
+    acc = work
+    for i in range(13):
+        acc += rk[RK_X + i]
+    for i in range(ci[41] + ci[42]):  # q and v lead the workspace
+        acc += ws[i]
+    if not math.isfinite(acc):
+        rk[RK_STATUS] = STATUS_NON_FINITE
+    else:
+        legs = _views(ws, ci[41], ci[42])[7]
+        ok = within_limits(legs, limits[0], limits[1], limits[2], limits[3])
+        rk[RK_STATUS] = STATUS_OK if ok else STATUS_LIMIT
     return work
+
+
+@njit(cache=True)
+def rk_observe(rk, ws, cf, ci, R, k, pose, twist, b, closure) -> float:
+    """What a control sample records of ``rk``'s state, into row ``k`` of the records: the platform ``pose (K, 6)``
+    (Cardan) and ``twist (K, 6)`` in {I}, the leg lengths ``b (K, 6)`` [m] and the loop-closure error
+    ``closure (K,)`` [m] of the tree state in ``ws`` (:func:`closure_error`, the tree's forward map). ``R (3, 3)``
+    receives the rotation. Returns ``cos(beta)`` (the caller refuses the Cardan singularity)."""
+    quaternion_to_rotation(rk, RK_X + 3, R)
+    p = pose[k]
+    for i in range(3):
+        p[i] = rk[RK_X + i]
+    cb = cardan_from_rotation(R, p)
+    for i in range(6):
+        twist[k, i] = rk[RK_V + i]
+    nq, nv = ci[41], ci[42]
+    legs = _views(ws, nq, nv)[7]
+    for i in range(6):
+        b[k, i] = legs[i, LEG_B]
+    closure[k] = closure_error(
+        ws[0:nq], cf[0:18].reshape((6, 3)), cf[18:36].reshape((6, 3)), cf[36:90].reshape((6, 3, 3)), cf[108],
+        cf[109], ci[40] != 0, ci[0:18].reshape((6, 3)), ci[36], ci[38],
+    )  # fmt: skip
+    return cb
 
 
 @njit(cache=True)
@@ -374,10 +430,14 @@ __all__ = [
     "RK_KX",
     "RK_POWER",
     "RK_SIZE",
+    "RK_STATUS",
     "RK_V",
     "RK_VS",
     "RK_X",
     "RK_XS",
+    "STATUS_LIMIT",
+    "STATUS_NON_FINITE",
+    "STATUS_OK",
     "add_body_velocity_terms",
     "advance_pose",
     "log3",
@@ -390,9 +450,11 @@ __all__ = [
     "reduced_acceleration",
     "rk4_combine",
     "rk4_stage",
+    "rk_begin",
     "rk_end",
     "rk_euler",
     "rk_finish",
+    "rk_observe",
     "rk_pose_twist",
     "rk_rates",
     "servo_moments",

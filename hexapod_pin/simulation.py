@@ -42,8 +42,23 @@ from .control import Controller, Measurement, Reference
 from .design import HexapodDesign
 from .errors import HexapodError, InputError, WorkspaceError
 from .kinematics import inverse_kinematics
-from .loop_kernel import RK_F, RK_KX, RK_SIZE, RK_V, RK_X, RK_XS, rk_end, rk_pose_twist, rk_rates, tree_state_rk
-from .model import HexapodModel
+from .loop_kernel import (
+    RK_SIZE,
+    RK_STATUS,
+    RK_V,
+    RK_X,
+    RK_XS,
+    STATUS_LIMIT,
+    STATUS_NON_FINITE,
+    STATUS_OK,
+    rk_begin,
+    rk_end,
+    rk_observe,
+    rk_pose_twist,
+    rk_rates,
+    tree_state_rk,
+)
+from .model import HexapodModel, _real
 from .rotations import (
     CARDAN_SINGULAR_COS,
     cardan_angles,
@@ -61,7 +76,6 @@ from .tree_kernel import (
     LEG_THETA2,
     cardan_from_rotation,
     quaternion_to_rotation,
-    within_limits,
 )
 
 #: crba's local convention: the same matrix, about a third faster than the default (world) one in Pinocchio 4.1.
@@ -263,12 +277,6 @@ class Plant:
         self._base_row_views: list[np.ndarray] = []
         if formulation == "reduced":
             self._reduced = _ReducedDynamics(self.model)
-        self._limits = (
-            float(design.leg_length_min),
-            float(design.leg_length_max),
-            float(design.u_joint_limit),
-            float(design.spherical_joint_limit),
-        )
 
     # ------------------------------------------------------------------ base and platform state
     def base_coordinates(self, base: Motion, t: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -380,6 +388,7 @@ class Plant:
         self, q: np.ndarray, v: np.ndarray, t: float, servo_moments: np.ndarray, base: Motion
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """One integration step from ``t``; returns the new ``q``, ``v`` and the work done over the step [J]."""
+        servo_moments = _real(servo_moments, (6,), "servo_moments")  # the compiled step does not check bounds
         if self.formulation == "reduced":
             i = self._base_index(base, t, ahead=2)
             if i is not None:
@@ -441,10 +450,9 @@ class Plant:
         return _first_limit(d, b, u, None)
 
     def _reduced_limits(self, q: np.ndarray) -> WorkspaceError | None:
-        """Every limit from the kernel's per-leg values of the reduced step's last state (checked once per state)."""
+        """Every limit of the reduced step's last state, from its status and the kernel's per-leg values."""
         red = self._reduced
-        if red.checked is q or within_limits(red.state.legs, *self._limits):
-            red.checked = q
+        if red.status != STATUS_LIMIT:
             return None
         legs = red.state.legs
         return _first_limit(self.design, legs[:, LEG_B], legs[:, [LEG_THETA1, LEG_THETA2]], legs[:, LEG_SPHERICAL])
@@ -514,22 +522,33 @@ class _ReducedDynamics:
         self._m, self._d = model.model, model.data
         self._cf, self._ci = model._cf, model._ci
         self._pq, self._pv = model.platform_q, model.platform_v
-        self._pitch = model.design.pitch
+        self._pitch = float(model.design.pitch)
+        d = model.design
+        #: The limits each step's end state is checked against (:func:`~hexapod_pin.loop_kernel.rk_end`).
+        self.limits = np.array([d.leg_length_min, d.leg_length_max, d.u_joint_limit, d.spherical_joint_limit], float)
         self._R = np.eye(3)
         self.rk = np.zeros(RK_SIZE)
-        self._last: tuple | None = None  # (q, v, V): the tree state returned by the last step and its twist
-        self._last_base: np.ndarray | None = None  # the base row of that state
-        self.checked: np.ndarray | None = None  # the last state found within every limit
+        self._last: tuple | None = None  # (q, v, base row): the tree state returned by the last step, its base
         self.cache_hits = 0  # steps that continued from the last one's end state (a diagnostic for the tests)
 
     def is_last(self, q: np.ndarray) -> bool:
         """Whether ``q`` is the tree state returned by the last step (whose kernel outputs are in ``state``)."""
         return self._last is not None and self._last[0] is q
 
+    def is_last_state(self, q: np.ndarray, v: np.ndarray) -> bool:
+        """Whether ``(q, v)`` is the state the last step returned (``rk`` holds its platform coordinates)."""
+        last = self._last
+        return last is not None and last[0] is q and last[1] is v
+
+    @property
+    def status(self) -> float:
+        """The last step's end-state status (``loop_kernel.STATUS_*``: finite and within every limit, or not)."""
+        return self.rk[RK_STATUS]
+
     def platform_pose_twist(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pose ``(6,)`` (Cardan) and twist ``(6,)`` in {I} of a tree state."""
         out = np.empty(12)
-        if self.is_last(q) and self._last[1] is v:  # rk holds this very state: one compiled call
+        if self.is_last_state(q, v):  # rk holds this very state: one compiled call
             cb = rk_pose_twist(self.rk, self._R, out)
         else:
             x, V = self.platform(q, v)
@@ -540,11 +559,18 @@ class _ReducedDynamics:
             cardan_angles(self._R)  # raises the SingularityError with its message
         return out[:6], out[6:]
 
+    def observe(self, k: int, pose: np.ndarray, twist: np.ndarray, b: np.ndarray, closure: np.ndarray) -> None:
+        """Row ``k`` of the records (pose, twist, leg lengths, closure error) for the state the last step returned,
+        in one compiled call (:func:`~hexapod_pin.loop_kernel.rk_observe`)."""
+        if rk_observe(self.rk, self.state.ws, self._cf, self._ci, self._R, k, pose, twist, b, closure) < (
+            CARDAN_SINGULAR_COS
+        ):
+            cardan_angles(self._R)  # raises the SingularityError with its message
+
     def platform(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``x = [t, quaternion] (7,)`` and the twist ``V`` in {I} of a tree state."""
-        last = self._last
-        if last is not None and last[0] is q and last[1] is v:
-            return q[self._pq : self._pq + 7], last[2]
+        if self.is_last_state(q, v):
+            return q[self._pq : self._pq + 7], self.rk[RK_V:RK_XS].copy()
         x = q[self._pq : self._pq + 7].copy()
         quaternion_to_rotation(x, 3, self._R)
         pv = self._pv
@@ -555,38 +581,37 @@ class _ReducedDynamics:
         """One step from the tree state ``(q, v)``; returns the new tree state (read-only arrays) and the work [J].
 
         ``base0``, ``base_half``, ``base1``: the base rows ``(24,)`` at ``t``, ``t + dt/2`` and ``t + dt``. When
-        ``(q, v)`` are the arrays the last step returned, its end state (twist, tree state) is reused.
+        ``(q, v)`` are the arrays the last step returned, its end state (twist, tree state) is reused. The end
+        state's status (finite, within the limits) is in :attr:`status` afterwards.
         """
-        rk, st, m, d, cf, ci = self.rk, self.state, self._m, self._d, self._cf, self._ci
-        ws, crba, rnea = st.ws, pin.crba, pin.rnea
-        last, last_base = self._last, self._last_base
-        self._last = self._last_base = self.checked = None  # rk and ws change below: valid again only at the end
-        if last is not None and last[0] is q and last[1] is v and last_base is base0:
-            fresh = False  # rk's x, V and the workspace's tree state are this state already
-            self.cache_hits += 1
+        rk, st, cf, ci = self.rk, self.state, self._cf, self._ci
+        ws = st.ws
+        last = self._last
+        self._last = None  # rk and ws change below: valid again only at the end
+        if last is not None and last[0] is q and last[1] is v and last[2] is base0:
+            self.cache_hits += 1  # rk's x, V and the workspace's tree state are this state already
         else:
-            fresh = True
             x, V = self.platform(q, v)
             rk[RK_X:RK_V] = x
             rk[RK_V:RK_XS] = V
-        np.divide(servo_moments, self._pitch, out=rk[RK_F:RK_SIZE])
-        rk4 = integrator == "rk4"
-        if fresh:  # else stage 0 continues the last step: its tree state is in the workspace already
             tree_state_rk(rk, RK_X, base0, cf, ci, ws)
+        rk_begin(rk, servo_moments, self._pitch)
+        m, d, tq, tv, ta = self._m, self._d, st.q, st.v, st.a
+        crba, rnea = pin.crba, pin.rnea
+        # Each stage: the rates at the stage state, then the next stage state and its tree state (one compiled call)
+        rk4 = integrator == "rk4"
         if rk4:
-            rk[RK_XS:RK_KX] = rk[RK_X:RK_XS]  # the first stage state (x, V) is the step's start
             h = 0.5 * dt
-            stages = ((base0, h, base_half), (base_half, h, base_half), (base_half, dt, base1), (base1, -1.0, base1))
+            rk_rates(rk, 0, h, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base0, base_half, cf, ci, ws)
+            rk_rates(rk, 1, h, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base_half, base_half, cf, ci, ws)
+            rk_rates(rk, 2, dt, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base_half, base1, cf, ci, ws)
+            rk_rates(rk, 3, -1.0, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base1, base1, cf, ci, ws)
         else:
-            stages = ((base0, -1.0, base0),)
-        for i, (base, h_next, next_base) in enumerate(stages):
-            # Rates at the stage state, then the next stage state and its tree state (compiled, one call)
-            rk_rates(rk, i, h_next, crba(m, d, st.q, _LOCAL), rnea(m, d, st.q, st.v, st.a), base, next_base, cf, ci, ws)
-        work = rk_end(rk, dt, rk4, base1, cf, ci, ws)
-        q1, v1 = st.q.copy(), st.v.copy()
+            rk_rates(rk, 0, -1.0, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base0, base0, cf, ci, ws)
+        work = rk_end(rk, dt, rk4, base1, cf, ci, ws, self.limits)
+        q1, v1 = tq.copy(), tv.copy()
         q1.flags.writeable = v1.flags.writeable = False  # the identity cache above relies on them staying as they are
-        self._last = (q1, v1, rk[RK_V:RK_XS].copy())
-        self._last_base = base1
+        self._last = (q1, v1, base1)
         return q1, v1, work
 
 
@@ -664,7 +689,6 @@ def simulate(
     stop_error: Exception | None = None
     W = 0.0
     last = n
-    started = False
     # The loop's arrays and methods bound once (the loop runs a thousand times per simulated second).
     b_pose, b_twist, b_acc = bs.pose, bs.twist, bs.acceleration
     r_pose, r_twist, r_acc = rl.pose, rl.twist, rl.acceleration
@@ -677,85 +701,91 @@ def simulate(
     progress_every = max(1, n // 100)
     # The clamped phase, vectorised: the platform rides rigidly on the base (poses, twists, leg lengths).
     n_clamped = int(np.count_nonzero(t_rec < clamp_until))
-    clamped_pose, clamped_twist = _rigid_follow(b_pose[:n_clamped], b_twist[:n_clamped], relative)
-    clamped_b = inverse_kinematics(plant.design, clamped_pose, b_pose[:n_clamped]).b if n_clamped else None
-    for k in range(n + 1):
+    if n_clamped:
+        pose_rec[:n_clamped], twist_rec[:n_clamped] = _rigid_follow(b_pose[:n_clamped], b_twist[:n_clamped], relative)
+        b_rec[:n_clamped] = inverse_kinematics(plant.design, pose_rec[:n_clamped], b_pose[:n_clamped]).b
+        if progress is not None and n > 0:
+            progress(min(n_clamped, n) / n)
+    # The reduced plant's fast path: each step checks its end state in the compiled code (rk_end's status), and
+    # a sample records the state the last step returned in one compiled call (rk_observe).
+    red = plant._reduced if plant.formulation == "reduced" else None
+    dt = plant.dt
+    for k in range(n_clamped, n + 1):
         t = k * Tc
-        clamped = t < clamp_until
-        if clamped:
-            pose, twist = clamped_pose[k], clamped_twist[k]
-            u = zero6
+        if q is None:
+            if clamp_until > 0.0:
+                pose0, twist0 = _rigid_follow(b_pose[k], b_twist[k], relative)
+            else:
+                pose0, twist0 = r_pose[k], r_twist[k]
+            q, v = plant.initial_state(pose0, twist0, base, t)
+        if red is not None and red.is_last_state(q, v):
+            red.observe(k, pose_rec, twist_rec, b_rec, closure)
         else:
-            if q is None:
-                if clamp_until > 0.0:
-                    pose0, twist0 = _rigid_follow(b_pose[k], b_twist[k], relative)
-                else:
-                    pose0, twist0 = r_pose[k], r_twist[k]
-                q, v = plant.initial_state(pose0, twist0, base, t)
-            pose, twist = platform_state(q, v)
-            # Built unchecked: the plant's state is checked finite every step, the motions' samples on creation.
-            true = Measurement.unchecked(t, pose, twist, b_pose[k], b_twist[k], b_acc[k])
-            meas = sensors(true) if sensors is not None else true
-            ref = Reference.unchecked(r_pose[k], r_twist[k], r_acc[k])
-            u = update(meas, ref) if update is not None else zero6
-            if delay_samples:
-                pending.append(np.array(u, dtype=float))  # a copy: a controller may reuse its output buffer
-                u = pending.pop(0)
-            if saturation is not None:
-                u = np.clip(u, -saturation, saturation)
+            pose_rec[k], twist_rec[k] = platform_state(q, v)
+            b_rec[k], closure[k] = leg_lengths(q), closure_error(q)
+        pose, twist = pose_rec[k], twist_rec[k]
+        pose.flags.writeable = twist.flags.writeable = False  # the controller sees the records: read only
+        # Built unchecked: the plant's state is checked finite every step, the motions' samples on creation.
+        true = Measurement.unchecked(t, pose, twist, b_pose[k], b_twist[k], b_acc[k])
+        meas = sensors(true) if sensors is not None else true
+        ref = Reference.unchecked(r_pose[k], r_twist[k], r_acc[k])
+        u = update(meas, ref) if update is not None else zero6
+        if delay_samples:
+            pending.append(np.array(u, dtype=float))  # a copy: a controller may reuse its output buffer
+            u = pending.pop(0)
+        if saturation is not None:
+            u = np.clip(u, -saturation, saturation)
         if type(u) is not np.ndarray or u.dtype != np.float64:
             u = np.asarray(u, dtype=float)
         if u.shape != (6,):
             res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
             raise SimulationError(f"the controller returned servo moments of shape {u.shape}, expected (6,)", res)
-        pose_rec[k], twist_rec[k], u_rec[k] = pose, twist, u
-        controlled[k] = not clamped
+        u_rec[k] = u
+        controlled[k] = True
         if not np.isfinite(u).all():
             res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
             raise SimulationError(f"the controller returned non-finite servo moments at t = {t:.6f} s: {u}", res)
-        if clamped:
-            b_rec[k] = clamped_b[k]
-        else:
-            b_rec[k] = leg_lengths(q)
-            closure[k] = closure_error(q)
-            if not started:
-                W = 0.0  # the energy account starts when the dynamics do
-                started = True
-            energy[k], work[k] = plant_energy(q, v), W
-            limit = check_limits(q, pose, b_pose[k])
-            if limit is None and closure[k] > plant.closure_tolerance:
-                limit = SimulationError(f"loop-closure error {closure[k]:.3e} m > {plant.closure_tolerance:.1e} m")
-            if limit is not None:
-                events.append(f"t = {t:.4f} s: {limit}")
-                stop_error = limit
-                last = k
-                break
+        energy[k], work[k] = plant_energy(q, v), W
+        limit = check_limits(q, pose, b_pose[k])
+        if limit is None and closure[k] > plant.closure_tolerance:
+            limit = SimulationError(f"loop-closure error {closure[k]:.3e} m > {plant.closure_tolerance:.1e} m")
+        if limit is not None:
+            events.append(f"t = {t:.4f} s: {limit}")
+            stop_error = limit
+            last = k
+            break
         if k == n:
             break
-        if not clamped:
-            for j in range(n_sub):
-                q, v, dW = plant.step(q, v, t + j * plant.dt, u, base)
-                W += dW
-                t_step = t + (j + 1) * plant.dt
-                if not math.isfinite(float(q @ q) + float(v @ v)):
-                    res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
-                    raise SimulationError(f"non-finite state at t = {t_step:.6f} s", res)
-                limit = plant.check_joint_limits(q)  # every step; the closure and cone angles per sample
-                if limit is not None:  # record the violating state as a last, off-grid sample, then stop
-                    last = k + 1
-                    t_rec[last] = t_step
-                    bs2, rs2 = base.sample(t_step), reference.sample(t_step)
-                    pose2, twist2 = plant.platform_state(q, v)
-                    rec["pose"][last], rec["twist"][last], rec["reference"][last] = pose2, twist2, rs2.pose[0]
-                    rec["base_pose"][last], rec["base_twist"][last] = bs2.pose[0], bs2.twist[0]
-                    rec["base_acc"][last], rec["u"][last] = bs2.acceleration[0], u
-                    rec["b"][last], closure[last] = plant.leg_lengths(q), plant.closure_error(q)
-                    energy[last], work[last], controlled[last] = plant.energy(q, v), W, True
-                    events.append(f"t = {t_step:.4f} s: {limit}")
-                    stop_error = limit
-                    break
-            if stop_error is not None:
+        for j in range(n_sub):
+            q, v, dW = plant.step(q, v, t + j * dt, u, base)
+            W += dW
+            if red is not None:  # the compiled end-of-step check
+                status = red.status
+                if status == STATUS_OK:
+                    continue
+                finite = status != STATUS_NON_FINITE
+            else:
+                finite = math.isfinite(float(q @ q) + float(v @ v))
+            t_step = t + (j + 1) * dt
+            if not finite:
+                res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
+                raise SimulationError(f"non-finite state at t = {t_step:.6f} s", res)
+            limit = plant.check_joint_limits(q)  # every step; the closure and cone angles per sample
+            if limit is not None:  # record the violating state as a last, off-grid sample, then stop
+                last = k + 1
+                t_rec[last] = t_step
+                bs2, rs2 = base.sample(t_step), reference.sample(t_step)
+                pose2, twist2 = plant.platform_state(q, v)
+                rec["pose"][last], rec["twist"][last], rec["reference"][last] = pose2, twist2, rs2.pose[0]
+                rec["base_pose"][last], rec["base_twist"][last] = bs2.pose[0], bs2.twist[0]
+                rec["base_acc"][last], rec["u"][last] = bs2.acceleration[0], u
+                rec["b"][last], closure[last] = plant.leg_lengths(q), plant.closure_error(q)
+                energy[last], work[last], controlled[last] = plant.energy(q, v), W, True
+                events.append(f"t = {t_step:.4f} s: {limit}")
+                stop_error = limit
                 break
+        if stop_error is not None:
+            break
         if progress is not None and k % progress_every == 0:
             progress(k / n)
     if not controlled.any():

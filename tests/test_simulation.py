@@ -595,26 +595,41 @@ def test_controller_outputs_are_converted_or_refused(design, internal):
         simulate(Plant(design, dt=1e-3), _WrongShape(internal), duration=0.01)
 
 
-def test_reduced_step_cache_is_exact_and_survives_a_failed_step(design):
+def test_reduced_step_cache_is_exact_and_survives_a_failed_step(design, monkeypatch):
     """Continuing from the last step's arrays (cached end state) equals a fresh plant; a step that fails part-way
-    leaves no stale cache behind."""
+    leaves no stale cache behind, and moments of a wrong shape are refused before anything changes."""
     base = BandLimitedNoise(range(6), SMALL_NOISE, duration=1.0, seed=13)
     u = np.full(6, 0.2)
+    real_crba = pin.crba
 
-    def run(plant, steps, poison=False):
+    def failing_crba(*args):  # the second stage of a step fails, after the buffers took the other state
+        failing_crba.calls += 1
+        if failing_crba.calls == 2:
+            raise RuntimeError("injected failure")
+        return real_crba(*args)
+
+    def run(plant, steps, poison=None):
         plant.prepare_base(base, 0.1)
         q, v = q0, v0 = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
         for k in range(steps):
-            if poison and k == 2:  # another state, bad moments: fails after the buffers took the other state
-                with pytest.raises(ValueError):
+            if poison == "shape" and k == 2:
+                with pytest.raises(InputError, match="servo_moments"):
                     plant.step(q0.copy(), v0.copy(), 0.0, np.zeros(5), base)
+            if poison == "part-way" and k == 2:  # another state, failing inside the step
+                failing_crba.calls = 0
+                monkeypatch.setattr(pin, "crba", failing_crba)
+                with pytest.raises(RuntimeError, match="injected"):
+                    plant.step(q0.copy(), v0.copy(), 0.0, u, base)
+                monkeypatch.setattr(pin, "crba", real_crba)
             q, v, _ = plant.step(q, v, k * 1e-3, u, base)
         return q, v
 
-    cached, poisoned = Plant(design, dt=1e-3), Plant(design, dt=1e-3)
+    cached, refused, poisoned = Plant(design, dt=1e-3), Plant(design, dt=1e-3), Plant(design, dt=1e-3)
     q1, v1 = run(cached, 5)
-    q2, v2 = run(poisoned, 5, poison=True)
+    q3, v3 = run(refused, 5, poison="shape")
+    q2, v2 = run(poisoned, 5, poison="part-way")
     assert cached._reduced.cache_hits == 4  # every step after the first continued from the last one's end state
+    assert refused._reduced.cache_hits == 4  # the refused call changed nothing
     assert poisoned._reduced.cache_hits == 3  # the step after the failed one started afresh
     plant = Plant(design, dt=1e-3)  # the same steps, each from fresh copies (no cache hit)
     plant.prepare_base(base, 0.1)
@@ -622,7 +637,7 @@ def test_reduced_step_cache_is_exact_and_survives_a_failed_step(design):
     for k in range(5):
         q, v, _ = plant.step(q.copy(), v.copy(), k * 1e-3, u, base)
     assert plant._reduced.cache_hits == 0
-    for x, y in ((q1, q), (v1, v), (q2, q), (v2, v)):
+    for x, y in ((q1, q), (v1, v), (q2, q), (v2, v), (q3, q), (v3, v)):
         assert np.max(np.abs(x - y)) <= 1e-13
     with pytest.raises(ValueError):  # the returned state is read-only: the cache relies on it
         q1[0] = 0.0
