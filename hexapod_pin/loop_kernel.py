@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from .tree_kernel import (
+    CI_SIZE,
     LEG_B,
     LEG_B_DOT,
     _cross,
@@ -53,18 +54,53 @@ def project(S: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def platform_terms(S_P, S_B, M_t, h_t, g_t, up, M, M_B, G, g) -> None:
+def mass_times(M_t, S, ci, out) -> None:
+    """``out (nv, 6) = M_t S`` for the tree's mass matrix ``M_t (nv, nv)``, over its nonzero pattern only (the
+    compressed rows at the end of ``ci``: :func:`hexapod_pin.model.mass_matrix_pattern`; a third of the entries)."""
+    nv = ci[42]
+    starts, columns = CI_SIZE, CI_SIZE + nv + 1
+    for i in range(nv):
+        o0 = o1 = o2 = o3 = o4 = o5 = 0.0
+        for p in range(ci[starts + i], ci[starts + i + 1]):
+            j = ci[columns + p]
+            m = M_t[i, j]
+            o0 += m * S[j, 0]
+            o1 += m * S[j, 1]
+            o2 += m * S[j, 2]
+            o3 += m * S[j, 3]
+            o4 += m * S[j, 4]
+            o5 += m * S[j, 5]
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5] = o0, o1, o2, o3, o4, o5
+
+
+@njit(cache=True)
+def transpose_times(S, X, out) -> None:
+    """``out (6, 6) = S^T X`` for ``S, X (nv, 6)``."""
+    for r in range(6):
+        for c in range(6):
+            acc = 0.0
+            for i in range(S.shape[0]):
+                acc += S[i, r] * X[i, c]
+            out[r, c] = acc
+
+
+@njit(cache=True)
+def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
     """``M = S_P^T M_t S_P``, ``M_B = S_P^T M_t S_B``, ``g``, ``G = S_P^T h_t - g`` for one sample.
 
     ``h_t = rnea(q, v, c)`` (velocity terms and gravity at the drift acceleration ``c``). With a moving base
     (``g_t`` of length 0) gravity needs no tree call: it is the inertial force of the whole machine, platform and
     base, accelerated by ``up = -gravity`` (3,) in {I} (the equivalence principle; Pinocchio's gravity is exactly
     that acceleration of the root): ``g = (M + M_B) [up; 0]``. A fixed base has no such freedom (``S_B = 0``): then
-    ``g = S_P^T g_t`` with ``g_t = computeGeneralizedGravity(q)``.
+    ``g = S_P^T g_t`` with ``g_t = computeGeneralizedGravity(q)``. ``ci``: the tree's constants with the mass
+    matrix's pattern (:func:`mass_times`).
     """
-    S_Pt = S_P.T
-    M[:, :] = np.dot(S_Pt, np.dot(M_t, S_P))
-    M_B[:, :] = np.dot(S_Pt, np.dot(M_t, S_B))
+    nv = M_t.shape[0]
+    MS = np.empty((nv, 6))
+    mass_times(M_t, S_P, ci, MS)
+    transpose_times(S_P, MS, M)
+    mass_times(M_t, S_B, ci, MS)
+    transpose_times(S_P, MS, M_B)
     if g_t.shape[0] == 0:
         for r in range(6):
             acc = 0.0
@@ -72,8 +108,10 @@ def platform_terms(S_P, S_B, M_t, h_t, g_t, up, M, M_B, G, g) -> None:
                 acc += (M[r, c] + M_B[r, c]) * up[c]
             g[r] = acc
     else:
-        g[:] = np.dot(S_Pt, g_t)
-    G[:] = np.dot(S_Pt, h_t) - g
+        project(S_P, g_t, g)
+    project(S_P, h_t, G)
+    for r in range(6):
+        G[r] -= g[r]
 
 
 @njit(cache=True)
@@ -85,11 +123,11 @@ def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F) -> None:
 
 
 @njit(cache=True)
-def platform_terms_batch(S_P, S_B, M_t, h_t, g_t, up, M, M_B, G, g) -> None:
+def platform_terms_batch(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
     """:func:`platform_terms` over a batch: every array gains a leading ``(N,)`` (``g_t`` is ``(N, 0)`` or
-    ``(N, nv)``)."""
+    ``(N, nv)``) except ``up`` and ``ci``."""
     for k in range(S_P.shape[0]):
-        platform_terms(S_P[k], S_B[k], M_t[k], h_t[k], g_t[k], up, M[k], M_B[k], G[k], g[k])
+        platform_terms(S_P[k], S_B[k], M_t[k], h_t[k], g_t[k], up, ci, M[k], M_B[k], G[k], g[k])
 
 
 @njit(cache=True)
@@ -152,26 +190,48 @@ def _solve_spd6(M, b, x) -> None:
 
 
 @njit(cache=True)
-def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, A, out) -> None:
+def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, ci, A, out) -> None:
     """Forward dynamics in platform coordinates for one sample, with the powers of the servos and of the base.
 
     ``M A = J_p^T F - S_P^T h_t`` with ``M = S_P^T M_t S_P`` and ``h_t = rnea(q, v, c + S_B A_B)`` (everything but
     the platform acceleration). Writes ``A (6,)`` ``[t_ddot; omega_dot]`` in {I} and ``out (2,)``: the servo power
     ``F . b_dot`` and the base power ``V_B . (S_B^T tau + J_B^T F)`` [W], where ``tau = h_t + M_t S_P A`` is the
     tree's generalised force and ``S_B^T tau + J_B^T F`` the base's share of it (what drives the prescribed base).
+    ``ci``: the tree's constants with the mass matrix's pattern (:func:`mass_times`).
     """
-    S_Pt = S_P.T
-    MS = np.dot(M_t, S_P)
-    M = np.dot(S_Pt, MS)
-    rhs = np.dot(J_p.T, F) - np.dot(S_Pt, h_t)
+    nv = M_t.shape[0]
+    MS = np.empty((nv, 6))
+    mass_times(M_t, S_P, ci, MS)
+    M = np.empty((6, 6))
+    transpose_times(S_P, MS, M)
+    rhs = np.empty(6)
+    for r in range(6):
+        acc = 0.0
+        for i in range(6):
+            acc += J_p[i, r] * F[i]
+        for i in range(nv):
+            acc -= S_P[i, r] * h_t[i]
+        rhs[r] = acc
     _solve_spd6(M, rhs, A)
     p_servo = 0.0
     for i in range(6):
         p_servo += F[i] * legs[i, LEG_B_DOT]
-    tau = h_t + np.dot(MS, A)
-    f_B = np.dot(S_B.T, tau) + np.dot(J_B.T, F)
+    p_base = 0.0
+    tau = np.empty(nv)
+    for i in range(nv):
+        acc = h_t[i]
+        for c in range(6):
+            acc += MS[i, c] * A[c]
+        tau[i] = acc
+    for r in range(6):
+        acc = 0.0
+        for i in range(nv):
+            acc += S_B[i, r] * tau[i]
+        for i in range(6):
+            acc += J_B[i, r] * F[i]
+        p_base += V_B[r] * acc
     out[0] = p_servo
-    out[1] = np.dot(V_B, f_B)
+    out[1] = p_base
 
 
 @njit(cache=True)
@@ -266,7 +326,7 @@ def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
     kv = rk[RK_KV + 6 * i : RK_KV + 6 * i + 6]
     xs, Vs = rk[RK_XS:RK_VS], rk[RK_VS:RK_KX]
     power = np.empty(2)
-    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_STATUS], base[12:18], kv, power)
+    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_STATUS], base[12:18], ci, kv, power)
     rk[RK_POWER] = power[0] + power[1]
     if i == 0:
         rk[RK_POWER + 1] = 0.0
@@ -441,6 +501,7 @@ __all__ = [
     "add_body_velocity_terms",
     "advance_pose",
     "log3",
+    "mass_times",
     "pd_command",
     "platform_forces_batch",
     "platform_rate",
@@ -458,5 +519,6 @@ __all__ = [
     "rk_pose_twist",
     "rk_rates",
     "servo_moments",
+    "transpose_times",
     "tree_state_rk",
 ]

@@ -278,8 +278,12 @@ class HexapodModel:
         self._ci = np.concatenate(
             [c[7].ravel(), c[8].ravel(), [c[9], c[10], c[11], c[12], int(c[6]), self.nq, self.nv]]
         )
-        self._ci = self._ci.astype(np.int64)
-        assert self._cf.shape == (CF_SIZE,) and self._ci.shape == (CI_SIZE,)
+        #: Where ``crba``'s matrix can be nonzero (:func:`mass_matrix_pattern`), as compressed rows after them.
+        self.mass_pattern = mass_matrix_pattern(m)
+        starts = np.concatenate([[0], np.cumsum(self.mass_pattern.sum(axis=1))])
+        columns = np.nonzero(self.mass_pattern)[1]
+        self._ci = np.concatenate([self._ci, starts, columns]).astype(np.int64)
+        assert self._cf.shape == (CF_SIZE,) and self._ci.shape == (CI_SIZE + self.nv + 1 + columns.size,)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -824,9 +828,28 @@ def _free_flyer_q(t: np.ndarray, R: np.ndarray) -> np.ndarray:
     return np.concatenate([t, quaternion_from_matrix(R)], axis=-1)
 
 
+def mass_matrix_pattern(model: pin.Model) -> np.ndarray:
+    """``(nv, nv)`` bool: where the joint-space mass matrix of a kinematic tree can be nonzero.
+
+    ``M[i, j]`` couples two velocity coordinates only if one's joint supports the other's (they lie on one branch
+    from the root); mimic joints have no coordinates of their own and act through their primary's. A test checks
+    that ``crba`` is exactly zero elsewhere, for every spindle model, at random states.
+    """
+    joint_of = np.empty(model.nv, dtype=int)
+    for j in range(1, model.njoints):
+        joint_of[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]] = j
+    supports = [set(model.supports[int(j)]) for j in range(model.njoints)]
+    pattern = np.zeros((model.nv, model.nv), dtype=bool)
+    for a in range(model.nv):
+        for b in range(model.nv):
+            ja, jb = int(joint_of[a]), int(joint_of[b])
+            pattern[a, b] = ja in supports[jb] or jb in supports[ja]
+    return pattern
+
+
 def build_model(design: HexapodDesign, **kwargs: object) -> HexapodModel:
     """``HexapodModel(design, **kwargs)``."""
     return HexapodModel(design, **kwargs)  # type: ignore[arg-type]
 
 
-__all__ = ["SPINDLE_VARIANTS", "HexapodModel", "SampleState", "TreeState", "build_model"]
+__all__ = ["SPINDLE_VARIANTS", "HexapodModel", "SampleState", "TreeState", "build_model", "mass_matrix_pattern"]

@@ -162,8 +162,16 @@ def tree_state(
         eu0 = U[0, 0] * ex + U[1, 0] * ey + U[2, 0] * ez
         eu1 = U[0, 1] * ex + U[1, 1] * ey + U[2, 1] * ez
         eu2 = U[0, 2] * ex + U[1, 2] * ey + U[2, 2] * ez
+        r12 = math.hypot(eu1, eu2)
         th1 = math.atan2(-eu1, eu2)
-        th2 = math.atan2(eu0, math.hypot(eu1, eu2))
+        th2 = math.atan2(eu0, r12)
+        # cos and sin of both angles from the direction itself (no trigonometric call; atan2's own conventions)
+        if r12 > 0.0:
+            c1, s1 = eu2 / r12, -eu1 / r12
+        else:
+            c1, s1 = 1.0, 0.0
+        n12 = math.hypot(eu0, r12)
+        c2, s2 = r12 / n12, eu0 / n12
         # Spherical joint: the leg direction in {M} against the mounting axis.
         em0 = R[0, 0] * ex + R[1, 0] * ey + R[2, 0] * ez
         em1 = R[0, 1] * ex + R[1, 1] * ey + R[2, 1] * ez
@@ -171,7 +179,6 @@ def tree_state(
         n0, n1, n2 = spherical_axes[i, 0], spherical_axes[i, 1], spherical_axes[i, 2]
         k0, k1, k2 = _cross(em0, em1, em2, n0, n1, n2)
         sph = math.atan2(math.sqrt(k0 * k0 + k1 * k1 + k2 * k2), em0 * n0 + em1 * n1 + em2 * n2)
-        c1, s1, c2, s2 = math.cos(th1), math.sin(th1), math.cos(th2), math.sin(th2)
         # x_L = R_IU (c2, s1 s2, -c1 s2), y_L = R_IU (0, c1, s1), a1 = R_IU e_x.
         xlx = U[0, 0] * c2 + U[0, 1] * s1 * s2 - U[0, 2] * c1 * s2
         xly = U[1, 0] * c2 + U[1, 1] * s1 * s2 - U[1, 2] * c1 * s2
@@ -346,7 +353,8 @@ def within_limits(legs, b_min, b_max, u_limit, spherical_limit) -> bool:
 # A numba call costs about 85 ns per argument; the real-time loops call the kernel a few times per step, so their
 # entry points take the design and tree constants packed into two arrays and every output in one workspace:
 #   cf (float): platform anchors (18), base anchors (18), R_BU (54), spherical axes (18), b_min, stroke scale;
-#   ci (int):   leg_q (18), leg_v (18), pq, pv, bq, bv, helical, nq, nv;
+#   ci (int):   leg_q (18), leg_v (18), pq, pv, bq, bv, helical, nq, nv; then where the tree's mass matrix can be
+#               nonzero, as compressed rows: the row starts (nv + 1) and the columns (see ``mass_pattern_rows``);
 #   ws (float): q (nq), v, a (nv), S_P, S_B (nv x 6), J_p, J_B (36), legs (30), R, R_B (9 each);
 #   base (float, 24): R_B (9, row-major), t_B (3), V_B (6), A_B (6), all in {I};
 CF_SIZE, CI_SIZE, BASE_SIZE = 110, 43, 24

@@ -219,3 +219,38 @@ def test_dynamics_read_the_models_gravity_at_call_time(design):
         assert np.max(np.abs(res.F)) <= 1e-9 and np.max(np.abs(res.g)) <= 1e-9
     model.model.gravity = pin.Motion(np.array([0.0, 0.0, -9.80665, 0.0, 0.0, 0.0]))
     assert np.max(np.abs(dynamics.inverse_dynamics(model, p, z, z).F - before)) <= 1e-9
+
+
+@pytest.mark.parametrize("spindle", ["mimic", "helical", "armature"])
+@pytest.mark.parametrize("moving_base", [False, True])
+def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exact(design, spindle, moving_base):
+    """``crba`` is exactly zero where :func:`mass_matrix_pattern` says so (random states), the pattern is no larger
+    than the tree's branches make it, and the compiled products over it equal the dense ones."""
+    from hexapod_pin.loop_kernel import mass_times, transpose_times
+    from hexapod_pin.model import mass_matrix_pattern
+
+    model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
+    pattern = mass_matrix_pattern(model.model)
+    assert np.array_equal(pattern, model.mass_pattern) and np.array_equal(pattern, pattern.T)
+    p, V, A, z, Vb, Ab = _states(design, 8, 62, moving_base)
+    base = {"base_pose": z, "base_twist": Vb, "base_acceleration": Ab} if moving_base else {}
+    st = model.tree_state(p, V, A, **base, method="compiled")
+    for k in range(8):
+        M_t = pin.crba(model.model, model.data, st.q[k], pin.Convention.LOCAL).copy()
+        assert np.all(M_t[~pattern] == 0.0)
+        MS = np.empty((model.nv, 6))
+        for S in (st.S_P[k], st.S_B[k]):
+            mass_times(M_t, np.ascontiguousarray(S), model._ci, MS)
+            assert np.max(np.abs(MS - M_t @ S)) <= 1e-12 * max(1.0, float(np.max(np.abs(M_t @ S))))
+            out = np.empty((6, 6))
+            transpose_times(np.ascontiguousarray(st.S_P[k]), MS, out)
+            assert np.max(np.abs(out - st.S_P[k].T @ M_t @ S)) <= 1e-12 * max(1.0, float(np.max(np.abs(out))))
+    # The pattern is the tree's structure: the platform on its own, each leg with itself and the base.
+    expected = np.zeros_like(pattern)
+    pv = model.platform_v
+    expected[pv : pv + 6, pv : pv + 6] = True
+    base_rows = list(range(model.base_v, model.base_v + 6)) if moving_base else []
+    for legs in model.leg_v:
+        rows = base_rows + [int(j) for j in legs]
+        expected[np.ix_(rows, rows)] = True
+    assert np.array_equal(pattern, expected)
