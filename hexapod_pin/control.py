@@ -36,10 +36,10 @@ from ._checks import as_array, as_scalar, as_vectors
 from .design import HexapodDesign, RigidBody
 from .dynamics import DynamicsResult, SampleDynamics, platform_dynamics
 from .errors import InputError
-from .loop_kernel import add_body_velocity_terms, pd_command, servo_moments
+from .loop_kernel import add_body_velocity_terms, pd_command, servo_moments_from_tree
 from .model import HexapodModel
 from .rotations import rotation_matrix
-from .tree_kernel import rotation_from_cardan
+from .tree_kernel import rotation_from_cardan, tree_state_poses
 
 #: The default control rate [Hz], usual for such drives.
 DEFAULT_RATE = 1000.0
@@ -110,12 +110,20 @@ class Measurement:
             object.__setattr__(self, n, v)
 
     @classmethod
-    def unchecked(cls, t: float, *arrays: np.ndarray) -> Measurement:
+    def unchecked(
+        cls,
+        t: float,
+        pose: np.ndarray,
+        twist: np.ndarray,
+        base_pose: np.ndarray,
+        base_twist: np.ndarray,
+        base_acceleration: np.ndarray,
+    ) -> Measurement:
         """Build from ``float64`` arrays ``(6,)`` known to be finite, without the checks (the simulation loop)."""
         m = object.__new__(cls)
-        object.__setattr__(m, "t", t)
-        for n, v in zip(("pose", "twist", "base_pose", "base_twist", "base_acceleration"), arrays, strict=True):
-            object.__setattr__(m, n, v)
+        m.__dict__.update(
+            t=t, pose=pose, twist=twist, base_pose=base_pose, base_twist=base_twist, base_acceleration=base_acceleration
+        )
         return m
 
 
@@ -137,9 +145,7 @@ class Reference:
     def unchecked(cls, pose: np.ndarray, twist: np.ndarray, acceleration: np.ndarray) -> Reference:
         """Build from ``float64`` arrays ``(6,)`` known to be finite, without the checks (the simulation loop)."""
         r = object.__new__(cls)
-        object.__setattr__(r, "pose", pose)
-        object.__setattr__(r, "twist", twist)
-        object.__setattr__(r, "acceleration", acceleration)
+        r.__dict__.update(pose=pose, twist=twist, acceleration=acceleration)
         return r
 
 
@@ -178,12 +184,16 @@ class InternalModel:
         self.leg_velocity_terms = leg_velocity_terms
         self._platform = design.platform_with_payload
         self._sample = SampleDynamics(self.model)
+        self._m, self._d = self.model.model, self.model.data
         self._zero6 = np.zeros(6)
         # The platform's own velocity terms (reduced model): mass, centre of gravity and inertia about the TCP in {M}.
         body = self._platform
         self._com_M = np.asarray(body.com, dtype=float)
         self._theta_M = np.asarray(body.inertia_about_origin(), dtype=float)
         self._mass = float(body.mass)
+        #: The same packed for the compiled servo moments: mass, centre of gravity (3,), inertia (9,).
+        self._body = np.concatenate([[self._mass], self._com_M, self._theta_M.ravel()])
+        self._pitch = float(design.pitch)
 
     @classmethod
     def full(cls, design: HexapodDesign) -> InternalModel:
@@ -236,6 +246,35 @@ class InternalModel:
         add_body_velocity_terms(sd.state.R, self._com_M, self._theta_M, self._mass, twist, rhs)
         return rhs, sd.state.J_p
 
+    def servo_moments(
+        self,
+        pose: np.ndarray,
+        twist: np.ndarray,
+        acceleration: np.ndarray,
+        base_pose: np.ndarray | None = None,
+        base_twist: np.ndarray | None = None,
+        base_acceleration: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Spindle moments ``P J_p^-T (M A + M_B A_B + G + g)`` ``(6,)`` [N m], a new array: what the controllers
+        apply, as :meth:`generalized_force` then the solve, in two compiled calls around one ``rnea``.
+
+        Inputs are ``float64`` arrays ``(6,)`` in {I}, not checked (a :class:`Measurement` and a
+        :class:`Reference` checked them); a missing base pose, twist or acceleration is the base at rest at {I}.
+        """
+        st, z = self._sample.state, self._zero6
+        base_pose = z if base_pose is None else base_pose
+        base_acceleration = z if base_acceleration is None else base_acceleration
+        if self.leg_velocity_terms:
+            base_twist = z if base_twist is None else base_twist
+            tree_state_poses(pose, twist, acceleration, base_pose, base_twist, base_acceleration, st._cf, st._ci,
+                             st.ws)  # fmt: skip
+        else:  # the tree at rest: no leg velocity terms, no drift; the platform's own are added by the kernel
+            tree_state_poses(pose, z, acceleration, base_pose, z, base_acceleration, st._cf, st._ci, st.ws)
+        tau = pin.rnea(self._m, self._d, st.q, st.v, st.a)
+        out = np.empty(6)
+        servo_moments_from_tree(st.ws, st._ci, tau, self._body, twist, not self.leg_velocity_terms, self._pitch, out)
+        return out
+
     def _platform_velocity_terms(self, pose: np.ndarray, twist: np.ndarray) -> np.ndarray:
         """Eq. (28)'s velocity terms of the platform alone: ``[m w x (w x s); w x (Theta_O w)]`` in {I}, ``(N, 6)``
         (:func:`~hexapod_pin.loop_kernel.add_body_velocity_terms` per sample)."""
@@ -263,6 +302,7 @@ class Controller:
 
     def __init__(self, model: InternalModel, rate: float = DEFAULT_RATE) -> None:
         self.internal = model
+        self._zero6 = np.zeros(6)
         self.rate = as_scalar(rate, "rate")
         if self.rate <= 0:
             raise InputError(f"rate: must be > 0, got {rate}")
@@ -275,10 +315,6 @@ class Controller:
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def _servo(self, rhs: np.ndarray, J_p: np.ndarray) -> np.ndarray:
-        """Servo moments ``P J_p^-T rhs`` ``(6,)`` [N m] (a new array)."""
-        return servo_moments(J_p, rhs, self.internal.design.pitch)
-
 
 class IdealStabilization(Controller):
     """Eq. (2): feedforward only, ``F = J_p^-T (M_B A_B + G + g)`` at the desired pose, platform still."""
@@ -286,9 +322,8 @@ class IdealStabilization(Controller):
     name = "ideal stabilisation (eq. 2)"
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
-        z = np.zeros(6)
-        rhs, J_p = self.internal.generalized_force(ref.pose, z, z, m.base_pose, m.base_twist, m.base_acceleration)
-        return self._servo(rhs, J_p)
+        z = self._zero6
+        return self.internal.servo_moments(ref.pose, z, z, m.base_pose, m.base_twist, m.base_acceleration)
 
 
 class ComputedTorque(Controller):
@@ -309,8 +344,7 @@ class ComputedTorque(Controller):
         return self._command
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
-        rhs, J_p = self.internal.generalized_force(m.pose, m.twist, self.command(m, ref))
-        return self._servo(rhs, J_p)
+        return self.internal.servo_moments(m.pose, m.twist, self.command(m, ref))
 
 
 class StabilizationTracking(ComputedTorque):
@@ -319,10 +353,9 @@ class StabilizationTracking(ComputedTorque):
     name = "stabilisation and tracking (eq. 7)"
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
-        rhs, J_p = self.internal.generalized_force(
+        return self.internal.servo_moments(
             m.pose, m.twist, self.command(m, ref), m.base_pose, m.base_twist, m.base_acceleration
         )
-        return self._servo(rhs, J_p)
 
 
 __all__ = [

@@ -273,7 +273,69 @@ def advance_pose(x: np.ndarray, V: np.ndarray, dt: float, out: np.ndarray) -> No
 @njit(cache=True)
 def servo_moments(J_p: np.ndarray, rhs: np.ndarray, pitch: float) -> np.ndarray:
     """``P J_p^-T rhs`` ``(6,)``: the spindle moments [N m] for the platform force ``rhs = J_p^T F``."""
-    return pitch * np.linalg.solve(J_p.T.copy(), rhs)
+    out = np.empty(6)
+    solve_transposed6(J_p, rhs, out)
+    for i in range(6):
+        out[i] *= pitch
+    return out
+
+
+@njit(cache=True)
+def solve_transposed6(J: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
+    """``x (6,) = J^-T b`` for ``J (6, 6)``: Gaussian elimination with partial pivoting on a copy of ``J^T``.
+
+    Raises ``ZeroDivisionError`` naming the singular Jacobian when a pivot is exactly zero (the callers keep
+    ``J_p`` away from singularity: the workspace checks, the plant's limits).
+    """
+    A = np.empty((6, 6))
+    for r in range(6):
+        for c in range(6):
+            A[r, c] = J[c, r]
+        x[r] = b[r]
+    for c in range(6):
+        p = c
+        big = abs(A[c, c])
+        for r in range(c + 1, 6):
+            if abs(A[r, c]) > big:
+                p, big = r, abs(A[r, c])
+        if big == 0.0:
+            raise ZeroDivisionError("the platform Jacobian J_p is singular: no servo forces balance this state")
+        if p != c:
+            for k in range(6):
+                A[c, k], A[p, k] = A[p, k], A[c, k]
+            x[c], x[p] = x[p], x[c]
+        for r in range(c + 1, 6):
+            f = A[r, c] / A[c, c]
+            if f != 0.0:
+                for k in range(c, 6):
+                    A[r, k] -= f * A[c, k]
+                x[r] -= f * x[c]
+    for r in range(5, -1, -1):
+        acc = x[r]
+        for k in range(r + 1, 6):
+            acc -= A[r, k] * x[k]
+        x[r] = acc / A[r, r]
+
+
+@njit(cache=True)
+def servo_moments_from_tree(ws, ci, tau, body, twist, platform_only, pitch, out) -> None:
+    """The controllers' spindle moments ``out (6,) = P J_p^-T S_P^T tau`` [N m] from the tree's generalised force
+    ``tau = rnea(q, v, a)`` at the tree state in ``ws`` (:func:`~hexapod_pin.tree_kernel.tree_state_poses`).
+
+    With ``platform_only`` the tree state was taken at zero velocities, and eq. (28)'s velocity terms of the
+    platform alone are added (:func:`add_body_velocity_terms`, the reduced model): ``body (13,)`` is its mass, its
+    centre of gravity (3,) and its inertia about the TCP (9, row-major) in {M}, ``twist (6,)`` its twist in {I}.
+    """
+    _, _, _, S_P, _, J_p, _, _ = _views(ws, ci[41], ci[42])
+    o_r = workspace_offsets(ci[41], ci[42])[8]
+    rhs = np.empty(6)
+    project(S_P, tau, rhs)
+    if platform_only:
+        add_body_velocity_terms(ws[o_r : o_r + 9].reshape((3, 3)), body[1:4], body[4:13].reshape((3, 3)), body[0],
+                                twist, rhs)  # fmt: skip
+    solve_transposed6(J_p, rhs, out)
+    for i in range(6):
+        out[i] *= pitch
 
 
 @njit(cache=True)
@@ -519,6 +581,8 @@ __all__ = [
     "rk_pose_twist",
     "rk_rates",
     "servo_moments",
+    "servo_moments_from_tree",
+    "solve_transposed6",
     "transpose_times",
     "tree_state_rk",
 ]

@@ -709,7 +709,10 @@ def simulate(
     # The reduced plant's fast path: each step checks its end state in the compiled code (rk_end's status), and
     # a sample records the state the last step returned in one compiled call (rk_observe).
     red = plant._reduced if plant.formulation == "reduced" else None
-    dt = plant.dt
+    dt, integrator = plant.dt, plant.integrator
+    if red is not None:
+        red_step, base_rows = red.step, plant._base_row_views
+        assert len(base_rows) >= 2 * n * n_sub + 1  # prepare_base tabulated the whole run on the half-step grid
     for k in range(n_clamped, n + 1):
         t = k * Tc
         if q is None:
@@ -730,21 +733,22 @@ def simulate(
         meas = sensors(true) if sensors is not None else true
         ref = Reference.unchecked(r_pose[k], r_twist[k], r_acc[k])
         u = update(meas, ref) if update is not None else zero6
-        if delay_samples:
-            pending.append(np.array(u, dtype=float))  # a copy: a controller may reuse its output buffer
-            u = pending.pop(0)
-        if saturation is not None:
-            u = np.clip(u, -saturation, saturation)
         if type(u) is not np.ndarray or u.dtype != np.float64:
             u = np.asarray(u, dtype=float)
         if u.shape != (6,):
             res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
             raise SimulationError(f"the controller returned servo moments of shape {u.shape}, expected (6,)", res)
-        u_rec[k] = u
-        controlled[k] = True
-        if not np.isfinite(u).all():
+        if not math.isfinite(u @ u) and not np.isfinite(u).all():  # the dot first: cheaper, exact when finite
+            u_rec[k], controlled[k] = u, True  # the partial record ends with the offending output
             res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
             raise SimulationError(f"the controller returned non-finite servo moments at t = {t:.6f} s: {u}", res)
+        if delay_samples:
+            pending.append(u.copy())  # a copy: a controller may reuse its output buffer
+            u = pending.pop(0)
+        if saturation is not None:
+            u = np.clip(u, -saturation, saturation)
+        u_rec[k] = u
+        controlled[k] = True
         energy[k], work[k] = plant_energy(q, v), W
         limit = check_limits(q, pose, b_pose[k])
         if limit is None and closure[k] > plant.closure_tolerance:
@@ -757,10 +761,14 @@ def simulate(
         if k == n:
             break
         for j in range(n_sub):
-            q, v, dW = plant.step(q, v, t + j * dt, u, base)
+            if red is not None:  # the reduced step on the base table's rows (t + j dt is on its grid)
+                i = 2 * (k * n_sub + j)
+                q, v, dW = red_step(q, v, t + j * dt, u, *base_rows[i : i + 3], dt, integrator)
+            else:
+                q, v, dW = plant.step(q, v, t + j * dt, u, base)
             W += dW
             if red is not None:  # the compiled end-of-step check
-                status = red.status
+                status = red.rk[RK_STATUS]
                 if status == STATUS_OK:
                     continue
                 finite = status != STATUS_NON_FINITE

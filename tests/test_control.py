@@ -401,4 +401,24 @@ def test_one_rnea_step_equals_the_assembled_terms(design, internal, kind):
         rhs, J_p = model.generalized_force(p, V, A, z, Vb, Ab)
         worst = max(worst, _rel(rhs, expected))
         assert np.array_equal(J_p, res.J_p[0])
+        # The controllers' fused path: the same force through the compiled solve, as spindle moments.
+        u = model.servo_moments(p, V, A, z, Vb, Ab)
+        worst = max(worst, _rel(u, design.pitch * np.linalg.solve(res.J_p[0].T, expected)))
     assert worst <= EXACT_RTOL
+
+
+def test_the_compiled_6x6_solve_equals_numpy_and_refuses_a_singular_jacobian():
+    from hexapod_pin.loop_kernel import solve_transposed6
+
+    rng = np.random.default_rng(752)
+    x = np.empty(6)
+    for _ in range(50):
+        J, b = rng.normal(size=(6, 6)), rng.normal(size=6)
+        J[:, 0] *= 1e-3 if rng.random() < 0.5 else 1.0  # badly scaled columns need the pivoting
+        solve_transposed6(J, b, x)
+        expected = np.linalg.solve(J.T, b)
+        assert np.max(np.abs(x - expected)) <= 1e-9 * max(1.0, float(np.max(np.abs(expected))))
+    J = rng.normal(size=(6, 6))
+    J[3] = 0.0  # a leg with no direction: J^T has a zero column
+    with pytest.raises(ZeroDivisionError, match="singular"):
+        solve_transposed6(J, np.ones(6), x)
