@@ -42,8 +42,6 @@ from .workspace import check_pose
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
 _MODELS_KEPT = 4
-#: crba's local convention: the same matrix, about a third faster than the default (world) one in Pinocchio 4.1.
-_LOCAL = pin.Convention.LOCAL
 #: Samples per compiled projection in the batched path (their tree mass matrices stay in cache).
 _CHUNK = 256
 #: Batches from this size call Pinocchio's ``rneaInParallel`` on this many threads.
@@ -96,7 +94,7 @@ def platform_dynamics(
     """``M, M_B, G, g, J_p`` at platform (and base) states; ``F`` is the force for zero accelerations."""
     hm = _as_model(model)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
-    return _result(hm, st, None, None, check_workspace)
+    return _result(hm, st, None, None)
 
 
 @dataclass(frozen=True)
@@ -135,9 +133,7 @@ def _state(
     return _States(q, v, c, S_P, S_B, J_p)
 
 
-def _result(
-    hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray | None, checked: bool = False
-) -> DynamicsResult:
+def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
     m, d = hm.model, hm.data
     n, nv = st.q.shape[0], hm.nv
     M, M_B = np.empty((n, 6, 6)), np.empty((n, 6, 6))
@@ -147,12 +143,12 @@ def _result(
     up, shortcut = _gravity_shortcut(hm)
     g_t = np.empty((n, 0 if shortcut else nv))  # a moving base needs no gravity call (platform_terms)
     h_t = _rnea_batch(hm, st.q, st.v, st.c)
-    crba, gravity = pin.crba, pin.computeGeneralizedGravity
+    crba, gravity, conv = pin.crba, pin.computeGeneralizedGravity, hm.crba_convention
     for k0 in range(0, n, chunk):
         k1 = min(n, k0 + chunk)
         Q = st.q[k0:k1]
         for j in range(k1 - k0):
-            M_t[j] = crba(m, d, Q[j], _LOCAL)
+            M_t[j] = crba(m, d, Q[j], conv)
             if not shortcut:
                 g_t[k0 + j] = gravity(m, d, Q[j])
         platform_terms_batch(
@@ -160,11 +156,10 @@ def _result(
             M[k0:k1], M_B[k0:k1], G[k0:k1], g[k0:k1],
         )  # fmt: skip
     J_p = st.J_p
-    if not checked:  # the workspace check bounds the condition number already; otherwise refuse singular J_p here
-        _check_singular(J_p)
     zero = np.zeros((n, 6))
-    F = np.empty((n, 6))
-    platform_forces_batch(M, M_B, G, g, zero if A is None else A, zero if Ab is None else Ab, J_p, F)
+    F, cond = np.empty((n, 6)), np.empty(n)
+    platform_forces_batch(M, M_B, G, g, zero if A is None else A, zero if Ab is None else Ab, J_p, F, cond)
+    _check_singular(cond)  # the workspace check (if asked for) bounds the scaled condition number much lower
     return DynamicsResult(F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
 
 
@@ -191,12 +186,13 @@ def _rnea_batch(hm: HexapodModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -
     return tau.T
 
 
-def _check_singular(J_p: np.ndarray) -> None:
-    """Refuse a batch with a (near-)singular ``J_p`` ``(N, 6, 6)``, naming the first sample."""
-    cond = np.linalg.cond(J_p)
-    if np.any(~(cond < PARALLEL_SINGULAR_COND)):
-        k = int(np.argmax(~(cond < PARALLEL_SINGULAR_COND)))
-        raise SingularityError("parallel", f"J_p is singular at sample {k} (cond = {cond[k]:.3g})", float(cond[k]))
+def _check_singular(cond: np.ndarray) -> None:
+    """Refuse a batch whose ``J_p`` is (near-)singular, naming the first sample: ``cond (N,)`` is the 1-norm
+    condition number of ``J_p^T`` (:func:`~hexapod_pin.loop_kernel.platform_forces_batch`)."""
+    bad = ~(cond < PARALLEL_SINGULAR_COND)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise SingularityError("parallel", f"J_p is singular at sample {k} (cond_1 = {cond[k]:.3g})", float(cond[k]))
 
 
 def mass_matrix(
@@ -206,7 +202,7 @@ def mass_matrix(
     hm = _as_model(model)
     st = _state(hm, pose, np.zeros(6), base_pose, None, check_workspace)
     m, d = hm.model, hm.data
-    M_t = np.stack([pin.crba(m, d, q, _LOCAL) for q in st.q])
+    M_t = np.stack([pin.crba(m, d, q, hm.crba_convention) for q in st.q])
     return np.swapaxes(st.S_P, -1, -2) @ M_t @ st.S_P
 
 
@@ -239,7 +235,7 @@ def inverse_dynamics(
     A = _batch(acceleration, "acceleration", n)
     Ab = _base_acceleration(hm, base_acceleration, n)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
-    return _result(hm, st, A, Ab, check_workspace)
+    return _result(hm, st, A, Ab)
 
 
 def _base_acceleration(hm: HexapodModel, base_acceleration: object | None, n: int) -> np.ndarray | None:
@@ -341,7 +337,7 @@ class SampleDynamics:
 
     def _terms_at_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         st, m, d = self.state, self._m, self._d
-        M_t = pin.crba(m, d, st.q, _LOCAL)
+        M_t = pin.crba(m, d, st.q, self.model.crba_convention)
         h_t = pin.rnea(m, d, st.q, st.v, st.a)
         up, shortcut = _gravity_shortcut(self.model)
         g_t = self._no_gravity if shortcut else pin.computeGeneralizedGravity(m, d, st.q)

@@ -54,11 +54,16 @@ def project(S: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def mass_times(M_t, S, ci, out) -> None:
-    """``out (nv, 6) = M_t S`` for the tree's mass matrix ``M_t (nv, nv)``, over its nonzero pattern only (the
-    compressed rows at the end of ``ci``: :func:`hexapod_pin.model.mass_matrix_pattern`; a third of the entries)."""
+def mass_times(M_t, S, ci, which, out) -> None:
+    """``out (nv, 6) = M_t S`` for the tree's mass matrix ``M_t (nv, nv)``, over its nonzero pattern only: the
+    compressed rows at the end of ``ci`` (:func:`hexapod_pin.model.mass_matrix_pattern`) restricted to the rows
+    where ``S = S_P`` (``which = 0``: platform and legs) or ``S = S_B`` (``which = 1``: base and legs) can be
+    nonzero; a fifth to a third of the entries."""
     nv = ci[42]
-    starts, columns = CI_SIZE, CI_SIZE + nv + 1
+    starts = CI_SIZE
+    if which == 1:
+        starts += nv + 1 + ci[CI_SIZE + nv]
+    columns = starts + nv + 1
     for i in range(nv):
         o0 = o1 = o2 = o3 = o4 = o5 = 0.0
         for p in range(ci[starts + i], ci[starts + i + 1]):
@@ -97,9 +102,9 @@ def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
     """
     nv = M_t.shape[0]
     MS = np.empty((nv, 6))
-    mass_times(M_t, S_P, ci, MS)
+    mass_times(M_t, S_P, ci, 0, MS)
     transpose_times(S_P, MS, M)
-    mass_times(M_t, S_B, ci, MS)
+    mass_times(M_t, S_B, ci, 1, MS)
     transpose_times(S_P, MS, M_B)
     if g_t.shape[0] == 0:
         for r in range(6):
@@ -115,11 +120,43 @@ def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
 
 
 @njit(cache=True)
-def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F) -> None:
-    """``F = J_p^-T (M A + M_B A_B + G + g)`` over a batch (``A``, ``A_B``: ``(N, 6)``, zeros when absent)."""
+def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F, cond) -> None:
+    """``F = J_p^-T (M A + M_B A_B + G + g)`` over a batch (``A``, ``A_B``: ``(N, 6)``, zeros when absent), and
+    ``cond (N,)``: the 1-norm condition number of ``J_p^T`` from the same factorisation (``inf`` when singular;
+    within a factor 6 of the 2-norm one), which the caller refuses above its threshold."""
+    LU, e = np.empty((6, 6)), np.empty(6)
+    piv = np.empty(6, dtype=np.int64)
+    rhs, x = np.empty(6), np.empty(6)
     for k in range(M.shape[0]):
-        rhs = np.dot(M[k], A[k]) + np.dot(M_B[k], A_B[k]) + G[k] + g[k]
-        F[k] = np.linalg.solve(J_p[k].T.copy(), rhs)
+        for r in range(6):
+            acc = G[k, r] + g[k, r]
+            for c in range(6):
+                acc += M[k, r, c] * A[k, c] + M_B[k, r, c] * A_B[k, c]
+            rhs[r] = acc
+            for c in range(6):
+                LU[r, c] = J_p[k, c, r]
+        if not _lu_factor6(LU, piv):
+            cond[k] = np.inf
+            F[k, :] = np.nan
+            continue
+        _lu_solve6(LU, piv, rhs, x)
+        F[k, :] = x
+        norm_inv = 0.0  # the inverse's 1-norm, column by column
+        for c in range(6):
+            for r in range(6):
+                e[r] = 1.0 if r == c else 0.0
+            _lu_solve6(LU, piv, e, x)
+            col = 0.0
+            for r in range(6):
+                col += abs(x[r])
+            norm_inv = max(norm_inv, col)
+        norm = 0.0  # the 1-norm of J_p^T: the largest row sum of J_p
+        for r in range(6):
+            row = 0.0
+            for c in range(6):
+                row += abs(J_p[k, r, c])
+            norm = max(norm, row)
+        cond[k] = norm * norm_inv
 
 
 @njit(cache=True)
@@ -201,7 +238,7 @@ def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, ci, A, out)
     """
     nv = M_t.shape[0]
     MS = np.empty((nv, 6))
-    mass_times(M_t, S_P, ci, MS)
+    mass_times(M_t, S_P, ci, 0, MS)
     M = np.empty((6, 6))
     transpose_times(S_P, MS, M)
     rhs = np.empty(6)
@@ -281,6 +318,49 @@ def servo_moments(J_p: np.ndarray, rhs: np.ndarray, pitch: float) -> np.ndarray:
 
 
 @njit(cache=True)
+def _lu_factor6(A: np.ndarray, piv: np.ndarray) -> bool:
+    """LU factorisation of ``A (6, 6)`` in place with partial pivoting (row ``c`` swapped with ``piv[c]``);
+    ``False`` if a pivot is exactly zero (singular)."""
+    for c in range(6):
+        p = c
+        big = abs(A[c, c])
+        for r in range(c + 1, 6):
+            if abs(A[r, c]) > big:
+                p, big = r, abs(A[r, c])
+        piv[c] = p
+        if big == 0.0:
+            return False
+        if p != c:
+            for k in range(6):
+                A[c, k], A[p, k] = A[p, k], A[c, k]
+        for r in range(c + 1, 6):
+            f = A[r, c] / A[c, c]
+            A[r, c] = f
+            for k in range(c + 1, 6):
+                A[r, k] -= f * A[c, k]
+    return True
+
+
+@njit(cache=True)
+def _lu_solve6(LU: np.ndarray, piv: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
+    """``x = A^-1 b`` from :func:`_lu_factor6`'s ``LU`` and ``piv``."""
+    for r in range(6):
+        x[r] = b[r]
+    for c in range(6):  # the row interchanges first (the multipliers moved with their rows), then L y = P b
+        p = piv[c]
+        if p != c:
+            x[c], x[p] = x[p], x[c]
+    for c in range(6):
+        for r in range(c + 1, 6):
+            x[r] -= LU[r, c] * x[c]
+    for r in range(5, -1, -1):
+        acc = x[r]
+        for k in range(r + 1, 6):
+            acc -= LU[r, k] * x[k]
+        x[r] = acc / LU[r, r]
+
+
+@njit(cache=True)
 def solve_transposed6(J: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     """``x (6,) = J^-T b`` for ``J (6, 6)``: Gaussian elimination with partial pivoting on a copy of ``J^T``.
 
@@ -291,30 +371,10 @@ def solve_transposed6(J: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     for r in range(6):
         for c in range(6):
             A[r, c] = J[c, r]
-        x[r] = b[r]
-    for c in range(6):
-        p = c
-        big = abs(A[c, c])
-        for r in range(c + 1, 6):
-            if abs(A[r, c]) > big:
-                p, big = r, abs(A[r, c])
-        if big == 0.0:
-            raise ZeroDivisionError("the platform Jacobian J_p is singular: no servo forces balance this state")
-        if p != c:
-            for k in range(6):
-                A[c, k], A[p, k] = A[p, k], A[c, k]
-            x[c], x[p] = x[p], x[c]
-        for r in range(c + 1, 6):
-            f = A[r, c] / A[c, c]
-            if f != 0.0:
-                for k in range(c, 6):
-                    A[r, k] -= f * A[c, k]
-                x[r] -= f * x[c]
-    for r in range(5, -1, -1):
-        acc = x[r]
-        for k in range(r + 1, 6):
-            acc -= A[r, k] * x[k]
-        x[r] = acc / A[r, r]
+    piv = np.empty(6, dtype=np.int64)
+    if not _lu_factor6(A, piv):
+        raise ZeroDivisionError("the platform Jacobian J_p is singular: no servo forces balance this state")
+    _lu_solve6(A, piv, b, x)
 
 
 @njit(cache=True)

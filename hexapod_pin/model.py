@@ -191,6 +191,9 @@ class HexapodModel:
             raise InputError(f"spindle: expected one of {SPINDLE_VARIANTS}, got {spindle!r}")
         self.design = design
         self.spindle = spindle
+        #: ``crba``'s convention for this model: both give the same matrix (a test checks it), at different cost in
+        #: Pinocchio 4.1 (measured: helical 2.2 us local / 2.8 us world; mimic 5.1 us local / 3.7 us world).
+        self.crba_convention = CRBA_CONVENTIONS[spindle]
         self.moving_base = moving_base
         if spindle == "mimic":
             self.model = pin.buildModelFromXML(urdf_string(design, moving_base=moving_base), mimic=True)
@@ -278,12 +281,21 @@ class HexapodModel:
         self._ci = np.concatenate(
             [c[7].ravel(), c[8].ravel(), [c[9], c[10], c[11], c[12], int(c[6]), self.nq, self.nv]]
         )
-        #: Where ``crba``'s matrix can be nonzero (:func:`mass_matrix_pattern`), as compressed rows after them.
+        #: Where ``crba``'s matrix can be nonzero (:func:`mass_matrix_pattern`). After the constants, ``ci`` holds it
+        #: as compressed rows twice: restricted to the columns where ``S_P`` can be nonzero (platform and legs), then
+        #: to those of ``S_B`` (base and legs): ``loop_kernel.mass_times``.
         self.mass_pattern = mass_matrix_pattern(m)
-        starts = np.concatenate([[0], np.cumsum(self.mass_pattern.sum(axis=1))])
-        columns = np.nonzero(self.mass_pattern)[1]
-        self._ci = np.concatenate([self._ci, starts, columns]).astype(np.int64)
-        assert self._cf.shape == (CF_SIZE,) and self._ci.shape == (CI_SIZE + self.nv + 1 + columns.size,)
+        legs = list(self.leg_v.ravel())
+        rows_P = legs + list(range(self.platform_v, self.platform_v + 6))
+        rows_B = legs + (list(range(self.base_v, self.base_v + 6)) if moving_base else [])
+        packed = [self._ci]
+        for rows in (rows_P, rows_B):
+            keep = np.zeros(self.nv, dtype=bool)
+            keep[rows] = True
+            pattern = self.mass_pattern & keep[None, :]
+            packed += [np.concatenate([[0], np.cumsum(pattern.sum(axis=1))]), np.nonzero(pattern)[1]]
+        self._ci = np.concatenate(packed).astype(np.int64)
+        assert self._cf.shape == (CF_SIZE,) and self._ci.shape[0] > CI_SIZE + 2 * self.nv
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -826,6 +838,10 @@ def _batch(x: object, name: str, n: int | None = None) -> np.ndarray:
 def _free_flyer_q(t: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Pinocchio free-flyer configurations ``[x y z qx qy qz qw]`` from positions and rotations."""
     return np.concatenate([t, quaternion_from_matrix(R)], axis=-1)
+
+
+#: The faster ``crba`` convention per spindle model in Pinocchio 4.1 (:attr:`HexapodModel.crba_convention`).
+CRBA_CONVENTIONS = {"helical": pin.Convention.LOCAL, "armature": pin.Convention.LOCAL, "mimic": pin.Convention.WORLD}
 
 
 def mass_matrix_pattern(model: pin.Model) -> np.ndarray:

@@ -78,8 +78,6 @@ from .tree_kernel import (
     quaternion_to_rotation,
 )
 
-#: crba's local convention: the same matrix, about a third faster than the default (world) one in Pinocchio 4.1.
-_LOCAL = pin.Convention.LOCAL
 #: The plant's formulations of the constrained dynamics (see the module docstring).
 FORMULATIONS = ("reduced", "tree")
 
@@ -520,6 +518,7 @@ class _ReducedDynamics:
         self.model = model
         self.state = model.sample_state()
         self._m, self._d = model.model, model.data
+        self._conv = model.crba_convention
         self._cf, self._ci = model._cf, model._ci
         self._pq, self._pv = model.platform_q, model.platform_v
         self._pitch = float(model.design.pitch)
@@ -597,17 +596,17 @@ class _ReducedDynamics:
             tree_state_rk(rk, RK_X, base0, cf, ci, ws)
         rk_begin(rk, servo_moments, self._pitch)
         m, d, tq, tv, ta = self._m, self._d, st.q, st.v, st.a
-        crba, rnea = pin.crba, pin.rnea
+        crba, rnea, conv = pin.crba, pin.rnea, self._conv
         # Each stage: the rates at the stage state, then the next stage state and its tree state (one compiled call)
         rk4 = integrator == "rk4"
         if rk4:
             h = 0.5 * dt
-            rk_rates(rk, 0, h, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base0, base_half, cf, ci, ws)
-            rk_rates(rk, 1, h, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base_half, base_half, cf, ci, ws)
-            rk_rates(rk, 2, dt, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base_half, base1, cf, ci, ws)
-            rk_rates(rk, 3, -1.0, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base1, base1, cf, ci, ws)
+            rk_rates(rk, 0, h, crba(m, d, tq, conv), rnea(m, d, tq, tv, ta), base0, base_half, cf, ci, ws)
+            rk_rates(rk, 1, h, crba(m, d, tq, conv), rnea(m, d, tq, tv, ta), base_half, base_half, cf, ci, ws)
+            rk_rates(rk, 2, dt, crba(m, d, tq, conv), rnea(m, d, tq, tv, ta), base_half, base1, cf, ci, ws)
+            rk_rates(rk, 3, -1.0, crba(m, d, tq, conv), rnea(m, d, tq, tv, ta), base1, base1, cf, ci, ws)
         else:
-            rk_rates(rk, 0, -1.0, crba(m, d, tq, _LOCAL), rnea(m, d, tq, tv, ta), base0, base0, cf, ci, ws)
+            rk_rates(rk, 0, -1.0, crba(m, d, tq, conv), rnea(m, d, tq, tv, ta), base0, base0, cf, ci, ws)
         work = rk_end(rk, dt, rk4, base1, cf, ci, ws, self.limits)
         q1, v1 = tq.copy(), tv.copy()
         q1.flags.writeable = v1.flags.writeable = False  # the identity cache above relies on them staying as they are

@@ -422,3 +422,25 @@ def test_the_compiled_6x6_solve_equals_numpy_and_refuses_a_singular_jacobian():
     J[3] = 0.0  # a leg with no direction: J^T has a zero column
     with pytest.raises(ZeroDivisionError, match="singular"):
         solve_transposed6(J, np.ones(6), x)
+
+
+def test_the_batched_forces_and_their_condition_number_equal_numpy():
+    """``platform_forces_batch``: the forces as numpy's solve, the 1-norm condition number of ``J_p^T`` as
+    ``np.linalg.cond(., 1)``, and ``inf`` (forces NaN) for an exactly singular ``J_p``."""
+    from hexapod_pin.loop_kernel import platform_forces_batch
+
+    rng = np.random.default_rng(753)
+    n = 40
+    M, M_B = rng.normal(size=(n, 6, 6)), rng.normal(size=(n, 6, 6))
+    G, g, A, A_B = (rng.normal(size=(n, 6)) for _ in range(4))
+    J_p = rng.normal(size=(n, 6, 6))
+    J_p[:, :, 2] *= 1e-4  # badly scaled, well inside the refusal threshold
+    J_p[7, 2] = 0.0  # a leg row of zeros: singular
+    F, cond = np.empty((n, 6)), np.empty(n)
+    platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F, cond)
+    rhs = np.einsum("nij,nj->ni", M, A) + np.einsum("nij,nj->ni", M_B, A_B) + G + g
+    ok = np.arange(n) != 7
+    expected = np.linalg.solve(np.swapaxes(J_p[ok], 1, 2), rhs[ok][..., None])[..., 0]
+    assert np.max(np.abs(F[ok] - expected) / np.max(np.abs(expected), axis=1, keepdims=True)) <= 1e-9
+    assert np.allclose(cond[ok], np.linalg.cond(np.swapaxes(J_p[ok], 1, 2), 1), rtol=1e-9)
+    assert cond[7] == np.inf and np.all(np.isnan(F[7]))

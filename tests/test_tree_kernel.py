@@ -238,9 +238,12 @@ def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exa
     for k in range(8):
         M_t = pin.crba(model.model, model.data, st.q[k], pin.Convention.LOCAL).copy()
         assert np.all(M_t[~pattern] == 0.0)
+        # Both conventions give the same matrix (the model uses the faster one: HexapodModel.crba_convention).
+        M_w = pin.crba(model.model, model.data, st.q[k], pin.Convention.WORLD)
+        assert np.max(np.abs(M_w - M_t)) <= 1e-13 * np.max(np.abs(M_t))
         MS = np.empty((model.nv, 6))
-        for S in (st.S_P[k], st.S_B[k]):
-            mass_times(M_t, np.ascontiguousarray(S), model._ci, MS)
+        for which, S in enumerate((st.S_P[k], st.S_B[k])):
+            mass_times(M_t, np.ascontiguousarray(S), model._ci, which, MS)
             assert np.max(np.abs(MS - M_t @ S)) <= 1e-12 * max(1.0, float(np.max(np.abs(M_t @ S))))
             out = np.empty((6, 6))
             transpose_times(np.ascontiguousarray(st.S_P[k]), MS, out)
