@@ -279,22 +279,15 @@ class Plant:
     # ------------------------------------------------------------------ base and platform state
     def base_coordinates(self, base: Motion, t: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The base free-flyer's ``q`` (N, 7), ``v`` (N, 6) and ``a`` (N, 6) (Pinocchio, local) at times ``t``."""
-        s = base.sample(t)
-        R = rotation_matrix(s.pose[:, 3:])
-        Rt = np.swapaxes(R, -1, -2)
-        q = np.concatenate([s.pose[:, :3], quaternion_from_matrix(R)], axis=-1)
-        vl = np.einsum("nij,nj->ni", Rt, s.twist[:, :3])
-        wl = np.einsum("nij,nj->ni", Rt, s.twist[:, 3:])
-        al = np.einsum("nij,nj->ni", Rt, s.acceleration[:, :3]) - cross(wl, vl)
-        a = np.concatenate([al, np.einsum("nij,nj->ni", Rt, s.acceleration[:, 3:])], axis=-1)
-        return q, np.concatenate([vl, wl], axis=-1), a
+        return _base_coordinates(base.sample(t))
 
     def prepare_base(self, base: Motion, duration: float) -> None:
-        """Tabulate the base motion on the half-step grid of the integrators (RK4's stage times), once per run."""
+        """Tabulate the base motion on the half-step grid of the integrators (RK4's stage times), once per run:
+        the rows of the reduced formulation, and the base free-flyer's coordinates for the tree formulation."""
         n = round(duration / self.dt) + 2
-        t = np.arange(2 * n + 1) * (0.5 * self.dt)
-        self._base_table = self.base_coordinates(base, t)
-        self._base_rows = _base_rows(base.sample(t))
+        s = base.sample(np.arange(2 * n + 1) * (0.5 * self.dt))
+        self._base_table = _base_coordinates(s) if self.formulation == "tree" else None
+        self._base_rows = _base_rows(s)
         self._base_row_views = list(self._base_rows)
         self._base_motion = base
 
@@ -494,6 +487,18 @@ def _first_limit(d: HexapodDesign, b: np.ndarray, u: np.ndarray, sph: np.ndarray
             if sph[i] > d.spherical_joint_limit:
                 return WorkspaceError(i, "spherical_joint", float(sph[i]), 0.0, d.spherical_joint_limit, unit="rad")
     return None
+
+
+def _base_coordinates(s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The base free-flyer's ``q`` (N, 7), ``v`` (N, 6) and ``a`` (N, 6) (Pinocchio, local) of a motion sample."""
+    R = rotation_matrix(s.pose[:, 3:])
+    Rt = np.swapaxes(R, -1, -2)
+    q = np.concatenate([s.pose[:, :3], quaternion_from_matrix(R)], axis=-1)
+    vl = np.einsum("nij,nj->ni", Rt, s.twist[:, :3])
+    wl = np.einsum("nij,nj->ni", Rt, s.twist[:, 3:])
+    al = np.einsum("nij,nj->ni", Rt, s.acceleration[:, :3]) - cross(wl, vl)
+    a = np.concatenate([al, np.einsum("nij,nj->ni", Rt, s.acceleration[:, 3:])], axis=-1)
+    return q, np.concatenate([vl, wl], axis=-1), a
 
 
 def _base_rows(s) -> np.ndarray:
