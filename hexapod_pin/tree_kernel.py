@@ -97,7 +97,7 @@ def _free_flyer(R, t, V, A, iq, iv, q, v, a, S) -> None:
     a[iv + 2] -= c2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tree_state(
     R: np.ndarray,
     t: np.ndarray,
@@ -378,11 +378,12 @@ def workspace_offsets(nq: int, nv: int) -> tuple:
 @njit(cache=True)
 def tree_state_packed(R, t, V, A, R_B, t_B, V_B, A_B, cf, ci, ws) -> None:
     """:func:`tree_state` with the constants packed in ``cf``, ``ci`` and every output in ``ws``."""
+    q, v, a, S_P, S_B, J_p, J_B, legs = _views(ws, ci[41], ci[42])
     tree_state(
         R, t, V, A, R_B, t_B, V_B, A_B, cf[0:18].reshape((6, 3)), cf[18:36].reshape((6, 3)),
         cf[36:90].reshape((6, 3, 3)), cf[90:108].reshape((6, 3)), cf[108], cf[109], ci[40] != 0,
         ci[0:18].reshape((6, 3)), ci[18:36].reshape((6, 3)), ci[36], ci[37], ci[38], ci[39],
-        *_views(ws, ci[41], ci[42]),
+        q, v, a, S_P, S_B, J_p, J_B, legs,
     )  # fmt: skip
 
 
