@@ -28,6 +28,7 @@ Two formulations of the same constrained dynamics, on the exact (helical) spindl
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from collections.abc import Callable
@@ -425,6 +426,13 @@ class Plant:
         """Kinetic plus potential energy of the tree [J] (:meth:`HexapodModel.mechanical_energy`)."""
         return self.model.mechanical_energy(q, v)
 
+    def energy_function(self) -> Callable[[np.ndarray, np.ndarray], float]:
+        """:meth:`energy` as one call for the simulation loop: Pinocchio's ``computeMechanicalEnergy`` bound to the
+        model where it applies (it rejects mimic joints, whose models keep :meth:`energy`)."""
+        if self.model.spindle == "mimic":
+            return self.energy
+        return functools.partial(pin.computeMechanicalEnergy, self.model.model, self.model.data)
+
     def check_joint_limits(self, q: np.ndarray) -> WorkspaceError | None:
         """The joint limits of a tree configuration (cheap: run after every step).
 
@@ -698,7 +706,7 @@ def simulate(
     r_pose, r_twist, r_acc = rl.pose, rl.twist, rl.acceleration
     pose_rec, twist_rec, u_rec, b_rec = rec["pose"], rec["twist"], rec["u"], rec["b"]
     platform_state, leg_lengths, closure_error = plant.platform_state, plant.leg_lengths, plant.closure_error
-    plant_energy, check_limits = plant.energy, plant.check_limits
+    plant_energy, check_limits = plant.energy_function(), plant.check_limits
     update = controller.update if controller is not None else None
     saturation = plant.saturation
     zero6 = np.zeros(6)
@@ -725,7 +733,8 @@ def simulate(
             else:
                 pose0, twist0 = r_pose[k], r_twist[k]
             q, v = plant.initial_state(pose0, twist0, base, t)
-        if red is not None and red.is_last_state(q, v):
+        observed = red is not None and red.is_last_state(q, v)
+        if observed:
             red.observe(k, pose_rec, twist_rec, b_rec, closure)
         else:
             pose_rec[k], twist_rec[k] = platform_state(q, v)
@@ -754,7 +763,10 @@ def simulate(
         u_rec[k] = u
         controlled[k] = True
         energy[k], work[k] = plant_energy(q, v), W
-        limit = check_limits(q, pose, b_pose[k])
+        if observed and red.rk[RK_STATUS] == STATUS_OK:  # the compiled end of the last step checked every limit
+            limit = None
+        else:
+            limit = check_limits(q, pose, b_pose[k])
         if limit is None and closure[k] > plant.closure_tolerance:
             limit = SimulationError(f"loop-closure error {closure[k]:.3e} m > {plant.closure_tolerance:.1e} m")
         if limit is not None:

@@ -677,3 +677,11 @@ def test_spherical_joint_limit_stops_the_reduced_plant_within_the_step(design, i
     rate = 2 * np.pi * frequency * amplitude  # the largest alpha rate [rad/s]
     print(f"spherical limit: stopped at t = {r.t[-1]:.5f} s, {overshoot:.1e} rad beyond the limit")
     assert 0.0 < overshoot <= 1.2 * rate * 2.5e-4  # within one plant step (a per-sample check allows 4)
+
+
+@pytest.mark.parametrize("spindle", ["helical", "mimic", "armature"])
+def test_the_loops_energy_function_is_the_plants_energy(design, spindle):
+    plant = Plant(design, spindle=spindle, dt=1e-3)
+    base = BandLimitedNoise(range(6), SMALL_NOISE, duration=1.0, seed=14)
+    q, v = plant.initial_state(design.home_pose, np.full(6, 0.05), base, 0.3)
+    assert plant.energy_function()(q, v) == plant.energy(q, v)
