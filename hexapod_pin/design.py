@@ -291,7 +291,7 @@ class HexapodDesign:
         """``C / P^2``: the spindle inertia reflected into the leg's axial direction [kg]."""
         return self.spindle_inertia / self.pitch**2
 
-    @property
+    @cached_property
     def characteristic_length(self) -> float:
         """Length that makes ``J_p`` dimensionless: mean distance of the platform anchors from the TCP [m].
 

@@ -37,7 +37,7 @@ from .errors import InputError, SingularityError
 from .loop_kernel import platform_forces_batch, platform_terms, platform_terms_batch, project
 from .model import HexapodModel, _batch
 from .singularity import PARALLEL_SINGULAR_COND
-from .workspace import check_pose
+from .workspace import require_in_workspace
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
@@ -127,7 +127,7 @@ def _state(
     z = _batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
     Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
     if check_workspace:
-        check_pose(hm.design, p, z if base_pose is not None else None)
+        require_in_workspace(hm.design, p, z if base_pose is not None else None)
     zero = np.zeros((n, 6))
     q, v, c, S_P, S_B, J_p, _, _ = hm.compiled_arrays(p, V, zero, z, Vb, zero)
     return _States(q, v, c, S_P, S_B, J_p)

@@ -15,17 +15,21 @@ workspace (a far guess can reach another solution without crossing ``det J_p = 0
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ._checks import as_array
 from .design import HexapodDesign
 from .errors import AssemblyModeError, ConvergenceError, SingularityError, WorkspaceError
-from .kinematics import check_pose_array, legs_from_transform, scaled_jacobian
-from .rotations import cardan_angles, exp_so3, rotation_matrix
+from .kinematics import check_pose_array
+from .loop_kernel import _lu_factor6, _lu_solve6
+from .rotations import CARDAN_SINGULAR_COS, cardan_angles, rotation_matrix
 from .singularity import PARALLEL_SINGULAR_COND
-from .workspace import check_leg_lengths, check_pose
+from .tree_kernel import cardan_from_rotation, rotation_from_cardan
+from .workspace import check_leg_lengths, require_in_workspace
 
 #: Default residual tolerance on the leg lengths [m]; about 1e4 ulp of a 1 m leg, far below any sensor.
 FK_TOLERANCE = 1e-12
@@ -101,56 +105,19 @@ def forward_kinematics(
         R_IB = rotation_matrix(zf[:, 3:])
         u = zf[:, None, :3] + np.einsum("njk,ik->nij", R_IB, design.base_anchors)
 
-    t = gf[:, :3].copy()
-    R = rotation_matrix(gf[:, 3:])
-    iters = np.zeros(n, dtype=int)
-    sign0 = None
-    active = np.ones(n, dtype=bool)
-    for k in range(max_iter + 1):
-        bl, J = legs_from_transform(design, R, t, u)
-        r = bf - bl
-        res = np.max(np.abs(r), axis=-1)
-        det = np.linalg.det(scaled_jacobian(design, J))
-        if sign0 is None:
-            sign0 = np.sign(det)
-            _check_conditioning(design, J, np.arange(n), batch, "the guess")
-        elif not allow_mode_change and np.any(np.sign(det) != sign0):
-            i = int(np.argmax(np.sign(det) != sign0))
-            raise AssemblyModeError(
-                f"Newton iteration {k} crossed a parallel singularity (det J_p changed sign from "
-                f"{sign0[i]:+.0f} to {np.sign(det[i]):+.0f}){_at(i, batch)}: the guess is in another assembly "
-                "mode or too far; pass allow_mode_change=True to accept any solution"
-            )
-        active = res > tol
-        if not np.any(active) or k == max_iter:
-            break
-        idx = np.flatnonzero(active)
-        _check_conditioning(design, J[idx], idx, batch, f"iteration {k}")
-        step = np.linalg.solve(J[idx], r[idx][..., None])[..., 0]
-        dt, dth = step[:, :3], step[:, 3:]
-        s = np.minimum(
-            1.0,
-            np.minimum(
-                MAX_TRANSLATION_STEP / np.maximum(np.linalg.norm(dt, axis=-1), 1e-300),
-                MAX_ROTATION_STEP / np.maximum(np.linalg.norm(dth, axis=-1), 1e-300),
-            ),
-        )[:, None]
-        t[idx] += s * dt
-        R[idx] = exp_so3(s * dth) @ R[idx]
-        iters[idx] += 1
-    if np.any(active):
-        i = int(np.argmax(np.where(active, res, -1.0)))
-        raise ConvergenceError(
-            f"forward kinematics did not reach tol = {tol:.1e} m{_at(i, batch)}: the leg lengths may have no "
-            "solution near the guess",
-            int(iters[i]),
-            float(res[i]),
-        )
-    angles = cardan_angles(R)
-    # Unwrap alpha and gamma to the branch nearest the guess (continuity along trajectories).
-    for j in (0, 2):
-        angles[:, j] += 2.0 * np.pi * np.round((gf[:, 3 + j] - angles[:, j]) / (2.0 * np.pi))
-    pose = np.concatenate([t, angles], axis=-1)
+    u = np.ascontiguousarray(u, dtype=float)
+    R, pose, cb = np.empty((n, 3, 3)), np.empty((n, 6)), np.empty(n)
+    iters, res, det = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n)
+    status, at, cond = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64), np.zeros(n)
+    _newton(
+        np.ascontiguousarray(bf), np.ascontiguousarray(gf, dtype=float), u,
+        np.ascontiguousarray(design.platform_anchors, dtype=float), 1.0 / design.characteristic_length, float(tol),
+        int(max_iter), bool(allow_mode_change), PARALLEL_SINGULAR_COND, MAX_TRANSLATION_STEP, MAX_ROTATION_STEP,
+        R, pose, cb, iters, res, det, status, at, cond,
+    )  # fmt: skip
+    _raise_failures(status, at, cond, det, iters, res, tol, batch)
+    if np.any(cb < CARDAN_SINGULAR_COS):
+        cardan_angles(R[cb < CARDAN_SINGULAR_COS])  # raises the SingularityError with its message
     out = ForwardKinematicsResult(
         pose=pose.reshape(shape),
         iterations=iters.reshape(batch),
@@ -159,7 +126,7 @@ def forward_kinematics(
     )
     if check_workspace and not allow_mode_change:
         try:
-            check_pose(design, out.pose, base_pose)
+            require_in_workspace(design, out.pose, base_pose)
         except WorkspaceError as err:
             raise AssemblyModeError(
                 f"forward kinematics converged to a pose outside the workspace ({err}): another assembly "
@@ -172,15 +139,141 @@ def _at(i: int, batch: tuple[int, ...]) -> str:
     return f" at batch index {tuple(int(j) for j in np.unravel_index(i, batch))}" if batch else ""
 
 
-def _check_conditioning(
-    design: HexapodDesign, J: np.ndarray, idx: np.ndarray, batch: tuple[int, ...], where: str
-) -> None:
-    cond = np.linalg.cond(scaled_jacobian(design, J))
-    bad = ~(cond < PARALLEL_SINGULAR_COND)
-    if np.any(bad):
-        i = int(np.argmax(bad))
+#: Per-sample outcomes of :func:`_newton`.
+_CONVERGED, _SINGULAR, _MODE_CHANGE, _NOT_CONVERGED = 0, 1, 2, 3
+
+
+def _raise_failures(status, at, cond, det, iters, res, tol, batch) -> None:
+    """The error of the first failure in iteration order (as a batch iterating in lockstep meets it): a mode
+    change before a singular ``J_p`` within one iteration, then the lowest batch index; a sample that did not
+    converge only when nothing else failed (the one with the largest residual)."""
+    failed = np.flatnonzero((status == _SINGULAR) | (status == _MODE_CHANGE))
+    if failed.size:
+        i = int(failed[np.lexsort((failed, status[failed] == _SINGULAR, at[failed]))[0]])
+        if status[i] == _MODE_CHANGE:
+            raise AssemblyModeError(
+                f"Newton iteration {at[i]} crossed a parallel singularity (det J_p changed sign from {cond[i]:+.0f} "
+                f"to {np.sign(det[i]):+.0f}){_at(i, batch)}: the guess is in another assembly mode or too far; pass "
+                "allow_mode_change=True to accept any solution"
+            )
+        where = "the guess" if at[i] == 0 else f"iteration {at[i]}"
         raise SingularityError(
             "parallel",
-            f"J_p is singular at {where}{_at(int(idx[i]), batch)} (scaled cond = {cond[i]:.3g})",
+            f"J_p is singular at {where}{_at(i, batch)} (scaled cond = {cond[i]:.3g})",
             condition_number=float(cond[i]),
         )
+    if np.any(status == _NOT_CONVERGED):
+        i = int(np.argmax(np.where(status == _NOT_CONVERGED, res, -1.0)))
+        raise ConvergenceError(
+            f"forward kinematics did not reach tol = {tol:.1e} m{_at(i, batch)}: the leg lengths may have no "
+            "solution near the guess",
+            int(iters[i]),
+            float(res[i]),
+        )
+
+
+@njit(cache=True)
+def _legs(R, t, u, anchors, b, J) -> None:
+    """Leg lengths ``b (6,)`` and ``J_p (6, 6)`` of one pose (``kinematics.legs_from_transform``, compiled)."""
+    for i in range(6):
+        ox, oy, oz = anchors[i, 0], anchors[i, 1], anchors[i, 2]
+        rx = R[0, 0] * ox + R[0, 1] * oy + R[0, 2] * oz
+        ry = R[1, 0] * ox + R[1, 1] * oy + R[1, 2] * oz
+        rz = R[2, 0] * ox + R[2, 1] * oy + R[2, 2] * oz
+        bx, by, bz = t[0] + rx - u[i, 0], t[1] + ry - u[i, 1], t[2] + rz - u[i, 2]
+        bi = math.sqrt(bx * bx + by * by + bz * bz)
+        ex, ey, ez = bx / bi, by / bi, bz / bi
+        b[i] = bi
+        J[i, 0], J[i, 1], J[i, 2] = ex, ey, ez
+        J[i, 3], J[i, 4], J[i, 5] = ry * ez - rz * ey, rz * ex - rx * ez, rx * ey - ry * ex
+
+
+@njit(cache=True)
+def _rotate(theta, R) -> None:
+    """``R <- exp(theta^) R`` (Rodrigues, with ``rotations.exp_so3``'s series below 1e-8 rad)."""
+    angle = math.sqrt(theta[0] ** 2 + theta[1] ** 2 + theta[2] ** 2)
+    if angle < 1e-8:
+        c1, c2 = 1.0 - angle**2 / 6.0, 0.5 - angle**2 / 24.0
+    else:
+        c1, c2 = math.sin(angle) / angle, (1.0 - math.cos(angle)) / angle**2
+    K = np.array([[0.0, -theta[2], theta[1]], [theta[2], 0.0, -theta[0]], [-theta[1], theta[0], 0.0]])
+    E = np.eye(3) + c1 * K + c2 * np.dot(K, K)
+    R[:, :] = np.dot(E, R)
+
+
+@njit(cache=True)
+def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singular_cond, max_trans, max_rot,
+            R, pose, cb, iters, res, det, status, at, cond) -> None:  # fmt: skip
+    """The Newton iteration of :func:`forward_kinematics` per sample, compiled.
+
+    ``b (N, 6)``; ``guess (N, 6)``: the guesses; ``u (N, 6, 3)``: the U-joint centres in {I}; ``anchors (6, 3)``
+    in {M}; ``inv_L``: the Jacobian's angular scaling. Writes the solutions' rotations ``R (N, 3, 3)`` and poses
+    ``pose (N, 6)`` (Cardan, alpha and gamma unwrapped to the guess's branch: continuity along trajectories) with
+    ``cb (N,)`` = cos(beta) (the caller refuses the Cardan singularity), and per sample
+    the iterations, the residual, ``det`` of the scaled ``J_p``, the outcome ``status`` (``_CONVERGED``,
+    ``_SINGULAR``, ``_MODE_CHANGE``, ``_NOT_CONVERGED``), the iteration ``at`` which it failed and ``cond``: the
+    scaled condition number there (``_SINGULAR``) or the guess's sign of ``det`` (``_MODE_CHANGE``).
+    """
+    bl, J, Js, LU = np.empty(6), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
+    r, step, piv = np.empty(6), np.empty(6), np.empty(6, dtype=np.int64)
+    t = pose[:, :3]
+    for k in range(b.shape[0]):
+        rotation_from_cardan(guess[k, 3:], R[k])
+        for i in range(3):
+            t[k, i] = guess[k, i]
+        sign0 = 0.0
+        status[k] = _NOT_CONVERGED
+        for it in range(max_iter + 1):
+            _legs(R[k], t[k], u[k], anchors, bl, J)
+            worst = 0.0
+            for i in range(6):
+                r[i] = b[k, i] - bl[i]
+                worst = max(worst, abs(r[i]))
+            res[k] = worst
+            for i in range(6):
+                for j in range(6):
+                    Js[i, j] = J[i, j] * (inv_L if j >= 3 else 1.0)
+                    LU[i, j] = Js[i, j]
+            d = 0.0
+            if _lu_factor6(LU, piv):
+                d = 1.0
+                for i in range(6):
+                    d *= LU[i, i] * (-1.0 if piv[i] != i else 1.0)
+            det[k] = d
+            sign = 1.0 if d > 0.0 else (-1.0 if d < 0.0 else 0.0)
+            if it == 0:
+                sign0 = sign
+            elif not allow_mode_change and sign != sign0:
+                status[k], at[k], cond[k] = _MODE_CHANGE, it, sign0  # cond holds the guess's sign here
+                break
+            if it == 0:  # the guess, every sample
+                c = np.linalg.cond(Js)
+                if not c < singular_cond:
+                    status[k], at[k], cond[k] = _SINGULAR, it, c
+                    break
+            if worst <= tol:
+                status[k] = _CONVERGED
+                break
+            if it == max_iter:
+                break
+            if it > 0:  # every iterate about to take a step (the guess was checked above)
+                c = np.linalg.cond(Js)
+                if not c < singular_cond:
+                    status[k], at[k], cond[k] = _SINGULAR, it, c
+                    break
+            for i in range(6):
+                for j in range(6):
+                    LU[i, j] = J[i, j]
+            _lu_factor6(LU, piv)
+            _lu_solve6(LU, piv, r, step)
+            nt = math.sqrt(step[0] ** 2 + step[1] ** 2 + step[2] ** 2)
+            nr = math.sqrt(step[3] ** 2 + step[4] ** 2 + step[5] ** 2)
+            s = min(1.0, max_trans / max(nt, 1e-300), max_rot / max(nr, 1e-300))
+            for i in range(3):
+                t[k, i] += s * step[i]
+                step[3 + i] *= s
+            _rotate(step[3:], R[k])
+            iters[k] += 1
+        cb[k] = cardan_from_rotation(R[k], pose[k])
+        for j in (3, 5):
+            pose[k, j] += 2.0 * np.pi * np.round((guess[k, j] - pose[k, j]) / (2.0 * np.pi))

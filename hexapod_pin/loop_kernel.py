@@ -54,17 +54,29 @@ def project(S: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def mass_times(M_t, S, ci, which, out) -> None:
+def _pattern_offsets(ci):
+    """Where ``ci``'s two compressed patterns (``S_P``'s columns, then ``S_B``'s) and the list of ``S_P``'s rows
+    (its length first) start (:attr:`hexapod_pin.model.HexapodModel.mass_pattern`)."""
+    nv = ci[42]
+    o_p = CI_SIZE
+    o_b = o_p + nv + 1 + ci[o_p + nv]
+    o_rows = o_b + nv + 1 + ci[o_b + nv]
+    return o_p, o_b, o_rows
+
+
+@njit(cache=True)
+def mass_times(M_t, S, ci, which, p_rows, out) -> None:
     """``out (nv, 6) = M_t S`` for the tree's mass matrix ``M_t (nv, nv)``, over its nonzero pattern only: the
     compressed rows at the end of ``ci`` (:func:`hexapod_pin.model.mass_matrix_pattern`) restricted to the rows
     where ``S = S_P`` (``which = 0``: platform and legs) or ``S = S_B`` (``which = 1``: base and legs) can be
-    nonzero; a fifth to a third of the entries."""
-    nv = ci[42]
-    starts = CI_SIZE
-    if which == 1:
-        starts += nv + 1 + ci[CI_SIZE + nv]
-    columns = starts + nv + 1
-    for i in range(nv):
+    nonzero; a fifth to a third of the entries. With ``p_rows`` only the rows where ``S_P`` can be nonzero are
+    written (all that ``S_P^T M_t S`` needs); the others are left as they are."""
+    o_p, o_b, o_rows = _pattern_offsets(ci)
+    starts = o_p if which == 0 else o_b
+    columns = starts + ci[42] + 1
+    n = ci[o_rows] if p_rows else ci[42]
+    for r in range(n):
+        i = ci[o_rows + 1 + r] if p_rows else r
         o0 = o1 = o2 = o3 = o4 = o5 = 0.0
         for p in range(ci[starts + i], ci[starts + i + 1]):
             j = ci[columns + p]
@@ -90,6 +102,23 @@ def transpose_times(S, X, out) -> None:
 
 
 @njit(cache=True)
+def platform_transpose_times(S_P, X, ci, symmetric, out) -> None:
+    """``out (6, 6) = S_P^T X`` over the rows where ``S_P`` can be nonzero (``ci``'s list); with ``symmetric``
+    (``X = M_t S_P``) the upper triangle, mirrored."""
+    o_rows = _pattern_offsets(ci)[2]
+    n = ci[o_rows]
+    for r in range(6):
+        for c in range(r if symmetric else 0, 6):
+            acc = 0.0
+            for k in range(n):
+                i = ci[o_rows + 1 + k]
+                acc += S_P[i, r] * X[i, c]
+            out[r, c] = acc
+            if symmetric:
+                out[c, r] = acc
+
+
+@njit(cache=True)
 def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
     """``M = S_P^T M_t S_P``, ``M_B = S_P^T M_t S_B``, ``g``, ``G = S_P^T h_t - g`` for one sample.
 
@@ -98,14 +127,14 @@ def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
     base, accelerated by ``up = -gravity`` (3,) in {I} (the equivalence principle; Pinocchio's gravity is exactly
     that acceleration of the root): ``g = (M + M_B) [up; 0]``. A fixed base has no such freedom (``S_B = 0``): then
     ``g = S_P^T g_t`` with ``g_t = computeGeneralizedGravity(q)``. ``ci``: the tree's constants with the mass
-    matrix's pattern (:func:`mass_times`).
+    matrix's pattern (:func:`mass_times`); only ``S_P``'s rows of ``M_t S_P`` and ``M_t S_B`` are formed.
     """
     nv = M_t.shape[0]
     MS = np.empty((nv, 6))
-    mass_times(M_t, S_P, ci, 0, MS)
-    transpose_times(S_P, MS, M)
-    mass_times(M_t, S_B, ci, 1, MS)
-    transpose_times(S_P, MS, M_B)
+    mass_times(M_t, S_P, ci, 0, True, MS)
+    platform_transpose_times(S_P, MS, ci, True, M)
+    mass_times(M_t, S_B, ci, 1, True, MS)
+    platform_transpose_times(S_P, MS, ci, False, M_B)
     if g_t.shape[0] == 0:
         for r in range(6):
             acc = 0.0
@@ -238,9 +267,9 @@ def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, ci, A, out)
     """
     nv = M_t.shape[0]
     MS = np.empty((nv, 6))
-    mass_times(M_t, S_P, ci, 0, MS)
+    mass_times(M_t, S_P, ci, 0, False, MS)
     M = np.empty((6, 6))
-    transpose_times(S_P, MS, M)
+    platform_transpose_times(S_P, MS, ci, True, M)
     rhs = np.empty(6)
     for r in range(6):
         acc = 0.0
@@ -629,6 +658,7 @@ __all__ = [
     "platform_rate",
     "platform_terms",
     "platform_terms_batch",
+    "platform_transpose_times",
     "project",
     "reduced_acceleration",
     "rk4_combine",

@@ -10,14 +10,21 @@ conditioned ``J_p``), 0 on the limit, negative beyond it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ._checks import as_array
 from .design import HexapodDesign
 from .errors import InputError, WorkspaceError
 from .kinematics import check_pose_array, inverse_kinematics, platform_jacobian, scaled_jacobian
+from .tree_kernel import rotation_from_cardan
+
+#: :func:`require_in_workspace` trusts the compiled margins above this (they agree with
+#: :func:`workspace_margins` to round-off, about 1e-15); at or below it the exact check decides.
+FAST_MARGIN_GUARD = 1e-9
 
 #: Names of the limits, in the order of the ``limiting`` codes.
 LIMITS = ("stroke", "u_joint", "spherical_joint", "condition")
@@ -198,6 +205,92 @@ def orientation_workspace(
     return WorkspaceMap({"alpha": a, "beta": b, "gamma": g}, poses, workspace_margins(design, poses, base_pose))
 
 
+def require_in_workspace(design: HexapodDesign, pose: object, base_pose: object | None = None) -> None:
+    """:func:`check_pose` without the report, for the hot paths (forward kinematics, dynamics): the smallest
+    normalised margin of each pose from one compiled pass (:func:`_smallest_margins`); only a pose within
+    :data:`FAST_MARGIN_GUARD` of a limit, or beyond one, goes through :func:`check_pose`, which decides and names
+    the limit. The decisions are those of :func:`check_pose` (a test compares the margins over the workspace
+    and beyond it)."""
+    p = check_pose_array(pose, "pose")
+    z = None if base_pose is None else check_pose_array(base_pose, "base_pose")
+    shape = p.shape if z is None else np.broadcast_shapes(p.shape, z.shape)
+    pf = np.broadcast_to(p, shape).reshape(-1, 6)
+    zf = np.zeros_like(pf) if z is None else np.broadcast_to(z, shape).reshape(-1, 6)
+    if np.all(smallest_margins(design, pf, zf) > FAST_MARGIN_GUARD):
+        return
+    check_pose(design, pose, base_pose)
+
+
+def smallest_margins(design: HexapodDesign, pose: np.ndarray, base_pose: np.ndarray) -> np.ndarray:
+    """The smallest normalised margin (:attr:`WorkspaceReport.margin`) of poses ``(N, 6)`` with base poses
+    ``(N, 6)`` in {I}, compiled; no input checks."""
+    out = np.empty(pose.shape[0])
+    c = np.ascontiguousarray
+    _smallest_margins(
+        c(pose, dtype=float), c(base_pose, dtype=float), c(design.platform_anchors, dtype=float),
+        c(design.base_anchors, dtype=float), c(design.u_joint_rotations, dtype=float),
+        c(design.spherical_joint_axes, dtype=float), float(design.leg_length_min), float(design.leg_length_max),
+        float(design.u_joint_limit), float(design.spherical_joint_limit), 1.0 / design.characteristic_length,
+        float(design.max_condition_number), out,
+    )  # fmt: skip
+    return out
+
+
+@njit(cache=True)
+def _smallest_margins(pose, base_pose, anchors, base_anchors, R_BU, axes, b_min, b_max, u_limit, s_limit, inv_L,
+                      c_max, out) -> None:  # fmt: skip
+    """:func:`workspace_margins`'s ``margin`` per pose: the same leg geometry as :func:`inverse_kinematics` (the
+    leg direction in {U_i} for the U-joint angles, in {M} for the cone angle) and the scaled ``cond(J_p)``."""
+    half_stroke = 0.5 * (b_max - b_min)
+    J = np.empty((6, 6))
+    n = pose.shape[0]
+    R, R_B = np.empty((n, 3, 3)), np.empty((n, 3, 3))
+    t, t_B = pose[:, :3], base_pose[:, :3]
+    for k in range(n):
+        rotation_from_cardan(pose[k, 3:], R[k])
+        rotation_from_cardan(base_pose[k, 3:], R_B[k])
+    for k in range(n):
+        worst = np.inf
+        for i in range(6):
+            o = anchors[i]
+            r0 = R[k, 0, 0] * o[0] + R[k, 0, 1] * o[1] + R[k, 0, 2] * o[2]
+            r1 = R[k, 1, 0] * o[0] + R[k, 1, 1] * o[1] + R[k, 1, 2] * o[2]
+            r2 = R[k, 2, 0] * o[0] + R[k, 2, 1] * o[1] + R[k, 2, 2] * o[2]
+            u = base_anchors[i]
+            h0 = R_B[k, 0, 0] * u[0] + R_B[k, 0, 1] * u[1] + R_B[k, 0, 2] * u[2]
+            h1 = R_B[k, 1, 0] * u[0] + R_B[k, 1, 1] * u[1] + R_B[k, 1, 2] * u[2]
+            h2 = R_B[k, 2, 0] * u[0] + R_B[k, 2, 1] * u[1] + R_B[k, 2, 2] * u[2]
+            b0, b1, b2 = t[k, 0] + r0 - t_B[k, 0] - h0, t[k, 1] + r1 - t_B[k, 1] - h1, t[k, 2] + r2 - t_B[k, 2] - h2
+            b = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
+            e0, e1, e2 = b0 / b, b1 / b, b2 / b
+            worst = min(worst, min(b - b_min, b_max - b) / half_stroke)
+            # the direction in {B}, then in {U_i}
+            f0 = R_B[k, 0, 0] * e0 + R_B[k, 1, 0] * e1 + R_B[k, 2, 0] * e2
+            f1 = R_B[k, 0, 1] * e0 + R_B[k, 1, 1] * e1 + R_B[k, 2, 1] * e2
+            f2 = R_B[k, 0, 2] * e0 + R_B[k, 1, 2] * e1 + R_B[k, 2, 2] * e2
+            g0 = R_BU[i, 0, 0] * f0 + R_BU[i, 1, 0] * f1 + R_BU[i, 2, 0] * f2
+            g1 = R_BU[i, 0, 1] * f0 + R_BU[i, 1, 1] * f1 + R_BU[i, 2, 1] * f2
+            g2 = R_BU[i, 0, 2] * f0 + R_BU[i, 1, 2] * f1 + R_BU[i, 2, 2] * f2
+            th1 = math.atan2(-g1, g2)
+            th2 = math.atan2(g0, math.hypot(g1, g2))
+            worst = min(worst, (u_limit - max(abs(th1), abs(th2))) / u_limit)
+            # the direction in {M} against the spherical joint's axis
+            m0 = R[k, 0, 0] * e0 + R[k, 1, 0] * e1 + R[k, 2, 0] * e2
+            m1 = R[k, 0, 1] * e0 + R[k, 1, 1] * e1 + R[k, 2, 1] * e2
+            m2 = R[k, 0, 2] * e0 + R[k, 1, 2] * e1 + R[k, 2, 2] * e2
+            n = axes[i]
+            c0, c1, c2 = m1 * n[2] - m2 * n[1], m2 * n[0] - m0 * n[2], m0 * n[1] - m1 * n[0]
+            sph = math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), m0 * n[0] + m1 * n[1] + m2 * n[2])
+            worst = min(worst, (s_limit - sph) / s_limit)
+            J[i, 0], J[i, 1], J[i, 2] = e0, e1, e2
+            J[i, 3] = (r1 * e2 - r2 * e1) * inv_L
+            J[i, 4] = (r2 * e0 - r0 * e2) * inv_L
+            J[i, 5] = (r0 * e1 - r1 * e0) * inv_L
+        sv = np.linalg.svd(J)[1]
+        cond = sv[0] / max(sv[-1], 2.2250738585072014e-308)
+        out[k] = min(worst, (c_max - cond) / (c_max - 1.0))
+
+
 __all__ = [
     "LIMITS",
     "WorkspaceMap",
@@ -207,5 +300,7 @@ __all__ = [
     "check_pose_array",
     "orientation_workspace",
     "position_workspace",
+    "require_in_workspace",
+    "smallest_margins",
     "workspace_margins",
 ]

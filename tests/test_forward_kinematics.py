@@ -174,3 +174,25 @@ def test_convergence_error_reports_iterations_and_residual(design):
 def test_bad_input_raises_input_error(design, b, guess):
     with pytest.raises(InputError):
         forward_kinematics(design, b, design.home_pose if guess is None else guess)
+
+
+def test_a_singular_guess_is_refused_and_a_batch_names_its_first_failure(design):
+    """A guess at the torsion singularity (gamma = 90 deg) raises SingularityError at the guess; a batch names the
+    failing sample: the singular guess (iteration 0) before another sample's later failure, and a guess in the
+    mirrored assembly mode by its index."""
+    b = design.home_leg_lengths
+    singular = design.home_pose.copy()
+    singular[5] = np.pi / 2
+    with pytest.raises(SingularityError, match="the guess") as info:
+        forward_kinematics(design, b, singular, check_workspace=False)
+    assert info.value.kind == "parallel" and info.value.condition_number >= 1e8
+    pose = design.home_pose + np.array([0.02, -0.03, 0.01, 0.05, 0.02, -0.04])
+    near_mirror = _mirrored_pose(design, pose) + np.array([0.01, 0.01, -0.01, 0.02, -0.02, 0.02])
+    bb = np.stack([b, b, inverse_kinematics(design, pose).b, b])
+    guesses = np.stack([design.home_pose, design.home_pose, near_mirror, singular])
+    with pytest.raises(SingularityError, match=r"the guess at batch index \(3,\)"):
+        forward_kinematics(design, bb, guesses, check_workspace=False)  # iteration 0 comes first
+    with pytest.raises(AssemblyModeError, match=r"batch index \(2,\)"):
+        forward_kinematics(design, bb[:3], guesses[:3])
+    ok = forward_kinematics(design, bb[:2], guesses[:2])
+    assert np.all(ok.residual <= 1e-12) and np.all(ok.iterations == 0)

@@ -226,7 +226,7 @@ def test_dynamics_read_the_models_gravity_at_call_time(design):
 def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exact(design, spindle, moving_base):
     """``crba`` is exactly zero where :func:`mass_matrix_pattern` says so (random states), the pattern is no larger
     than the tree's branches make it, and the compiled products over it equal the dense ones."""
-    from hexapod_pin.loop_kernel import mass_times, transpose_times
+    from hexapod_pin.loop_kernel import mass_times, platform_transpose_times, transpose_times
     from hexapod_pin.model import mass_matrix_pattern
 
     model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
@@ -242,12 +242,22 @@ def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exa
         M_w = pin.crba(model.model, model.data, st.q[k], pin.Convention.WORLD)
         assert np.max(np.abs(M_w - M_t)) <= 1e-13 * np.max(np.abs(M_t))
         MS = np.empty((model.nv, 6))
+        S_P = np.ascontiguousarray(st.S_P[k])
         for which, S in enumerate((st.S_P[k], st.S_B[k])):
-            mass_times(M_t, np.ascontiguousarray(S), model._ci, which, MS)
-            assert np.max(np.abs(MS - M_t @ S)) <= 1e-12 * max(1.0, float(np.max(np.abs(M_t @ S))))
+            dense = M_t @ S
+            mass_times(M_t, np.ascontiguousarray(S), model._ci, which, False, MS)
+            assert np.max(np.abs(MS - dense)) <= 1e-12 * max(1.0, float(np.max(np.abs(dense))))
+            expected = S_P.T @ dense
+            scale = max(1.0, float(np.max(np.abs(expected))))
             out = np.empty((6, 6))
-            transpose_times(np.ascontiguousarray(st.S_P[k]), MS, out)
-            assert np.max(np.abs(out - st.S_P[k].T @ M_t @ S)) <= 1e-12 * max(1.0, float(np.max(np.abs(out))))
+            transpose_times(S_P, MS, out)
+            assert np.max(np.abs(out - expected)) <= 1e-12 * scale
+            MS[:] = np.nan  # only S_P's rows are formed and read
+            mass_times(M_t, np.ascontiguousarray(S), model._ci, which, True, MS)
+            platform_transpose_times(S_P, MS, model._ci, which == 0, out)
+            assert np.max(np.abs(out - expected)) <= 1e-12 * scale
+            rows = np.flatnonzero(np.any(S_P != 0.0, axis=1))
+            assert np.all(np.isnan(np.delete(MS, rows, axis=0)))  # the rows S_P cannot use stay untouched
     # The pattern is the tree's structure: the platform on its own, each leg with itself and the base.
     expected = np.zeros_like(pattern)
     pv = model.platform_v

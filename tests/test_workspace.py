@@ -20,7 +20,14 @@ from hexapod_pin import (
     workspace_margins,
 )
 from hexapod_pin.singularity import check_singularity
-from hexapod_pin.workspace import LIMITS, check_leg_lengths, orientation_workspace, position_workspace
+from hexapod_pin.workspace import (
+    LIMITS,
+    check_leg_lengths,
+    orientation_workspace,
+    position_workspace,
+    require_in_workspace,
+    smallest_margins,
+)
 
 #: Bisection on a smooth scalar to this width [m or rad].
 BISECT_TOL = 1e-12
@@ -202,3 +209,30 @@ def test_the_studies_envelope_is_far_from_singular(design):
     rep = singularity_measures(design, poses)
     assert rep.condition_number.max() < design.max_condition_number
     assert np.all(np.sign(rep.det_J) == np.sign(rep.det_J[0]))
+
+
+def test_compiled_margins_equal_the_report_inside_and_beyond_the_workspace(design):
+    """``smallest_margins`` (the hot paths' check) against ``workspace_margins``, with a moving base, over poses
+    inside the workspace and well beyond it (every limit hit); ``require_in_workspace`` decides as ``check_pose``."""
+    rng = np.random.default_rng(31)
+    n = 400
+    boxes = ([0.1, 0.1, 0.08, 0.3, 0.3, 0.6], [0.02, 0.02, 0.02, 0.05, 0.05, 1.5])  # the second: torsion
+    poses = design.home_pose + np.concatenate([rng.uniform(-1, 1, (n // 2, 6)) * box for box in boxes])
+    base = rng.uniform(-1, 1, (n, 6)) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05]
+    fast = smallest_margins(design, poses, base)
+    report = workspace_margins(design, poses, base)
+    assert np.max(np.abs(fast - report.margin)) <= 1e-12
+    assert 0.2 < report.inside.mean() < 0.9  # both sides of the boundary are exercised
+    assert {"stroke", "spherical_joint", "condition"} <= set(report.limiting_names()[~report.inside])
+    for k in range(0, n, 7):
+        try:
+            check_pose(design, poses[k], base[k])
+            expected = None
+        except WorkspaceError as err:
+            expected = str(err)
+        try:
+            require_in_workspace(design, poses[k], base[k])
+            got = None
+        except WorkspaceError as err:
+            got = str(err)
+        assert got == expected
