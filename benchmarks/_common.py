@@ -25,6 +25,22 @@ def median_time(f: Callable[[], object], repeats: int, warmup: int = 1) -> float
     return float(np.median(times))
 
 
+def interleaved_times(funcs: dict[str, Callable[[], object]], repeats: int, warmup: int = 1) -> dict[str, list]:
+    """Wall times [s] of each ``f()`` over ``repeats`` rounds, the functions called one after the other in every
+    round (after ``warmup`` calls each): a load change on a shared machine then hits all of them alike, and the
+    ratios of one round are side by side. Returns each function's list of times, round by round."""
+    for f in funcs.values():
+        for _ in range(warmup):
+            f()
+    times: dict[str, list] = {k: [] for k in funcs}
+    for _ in range(repeats):
+        for name, f in funcs.items():
+            t = time.perf_counter()
+            f()
+            times[name].append(time.perf_counter() - t)
+    return times
+
+
 def machine_info() -> dict:
     """Machine, Python and package versions, recorded next to every figure."""
     import pinocchio as pin

@@ -1,8 +1,9 @@
 """Dynamics: Pinocchio-based against hand-derived Newton-Euler, agreement and time per sample, side by side.
 
 Run: ``python benchmarks/bench_dynamics.py [--repeats 7] [--sizes 1 100 1000] [--out benchmarks/results]``.
-Writes ``dynamics.json`` and ``dynamics.md`` (machine and package versions included). Times are medians of the
-repeats, measured in the same process one after the other, so their ratio is meaningful on a noisy machine.
+Writes ``dynamics.json`` and ``dynamics.md`` (machine and package versions included). The calls are interleaved:
+each repeat is one round of every candidate at one N, one after the other; the times are medians over the rounds
+and each ratio is the median of the rounds' ratios, so that a load change on a shared machine cancels out.
 
 Both sides do the same work: ``M, M_B, G, g`` and ``F`` from the same states, without input checks (the
 Newton-Euler oracle has none). The Pinocchio call with its default workspace and singularity checks
@@ -19,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS, median_time, profile_table, write_report
+from _common import RESULTS, interleaved_times, profile_table, write_report
 
 from hexapod_pin import HexapodDesign, HexapodModel, newton_euler
 from hexapod_pin import dynamics as pin_dynamics
@@ -52,25 +53,29 @@ def main(argv: list[str] | None = None) -> dict:
     for n in args.sizes:
         states = random_states(design, n, seed=n)
         ref = newton_euler.inverse_dynamics(ne_model, *states)
-        t_ne = median_time(lambda s=states: newton_euler.inverse_dynamics(ne_model, *s), args.repeats)
+        funcs = {"ne": lambda s=states: newton_euler.inverse_dynamics(ne_model, *s)}
+        for name, model in models.items():
+            funcs[name] = lambda s=states, m=model: pin_dynamics.inverse_dynamics(m, *s, check_workspace=False)
+            funcs[f"{name} checked"] = lambda s=states, m=model: pin_dynamics.inverse_dynamics(m, *s)
+        times = interleaved_times(funcs, args.repeats)
+        t_ne = np.median(times["ne"])
         for name, model in models.items():
             res = pin_dynamics.inverse_dynamics(model, *states)
             err = {
                 f: float(np.max(np.abs(getattr(res, f) - getattr(ref, f))) / np.max(np.abs(getattr(ref, f))))
                 for f in FIELDS
             }
-            t_pin = median_time(
-                lambda s=states, m=model: pin_dynamics.inverse_dynamics(m, *s, check_workspace=False), args.repeats
-            )
-            t_checked = median_time(lambda s=states, m=model: pin_dynamics.inverse_dynamics(m, *s), args.repeats)
+            # the ratio of each round (measured side by side), then the median over the rounds
+            ratios = np.array(times["ne"]) / np.array(times[name])
             rows.append(
                 {
                     "N": n,
                     "model": name,
-                    "pinocchio_us_per_sample": 1e6 * t_pin / n,
-                    "pinocchio_checked_us_per_sample": 1e6 * t_checked / n,
-                    "newton_euler_us_per_sample": 1e6 * t_ne / n,
-                    "speedup_pinocchio_over_ne": t_ne / t_pin,
+                    "pinocchio_us_per_sample": 1e6 * float(np.median(times[name])) / n,
+                    "pinocchio_checked_us_per_sample": 1e6 * float(np.median(times[f"{name} checked"])) / n,
+                    "newton_euler_us_per_sample": 1e6 * float(t_ne) / n,
+                    "speedup_pinocchio_over_ne": float(np.median(ratios)),
+                    "speedup_range": [float(ratios.min()), float(ratios.max())],
                     "max_relative_error": max(err.values()),
                     "relative_error": err,
                 }
@@ -91,14 +96,15 @@ def main(argv: list[str] | None = None) -> dict:
         "profile": profile,
     }
     lines = [
-        "| N | Pinocchio model | Pinocchio [us/sample] | NE [us/sample] | NE / Pinocchio "
+        "| N | Pinocchio model | Pinocchio [us/sample] | NE [us/sample] | NE / Pinocchio (range over rounds) "
         "| Pinocchio with checks [us/sample] | max rel. error vs NE |",
         "| ---: | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in rows:
         lines.append(
             f"| {r['N']} | {r['model']} | {r['pinocchio_us_per_sample']:.1f} | {r['newton_euler_us_per_sample']:.1f} "
-            f"| {r['speedup_pinocchio_over_ne']:.2f} | {r['pinocchio_checked_us_per_sample']:.1f} "
+            f"| {r['speedup_pinocchio_over_ne']:.2f} ({r['speedup_range'][0]:.2f}-{r['speedup_range'][1]:.2f}) "
+            f"| {r['pinocchio_checked_us_per_sample']:.1f} "
             f"| {r['max_relative_error']:.1e} |"
         )
     lines += [
