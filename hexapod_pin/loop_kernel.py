@@ -55,13 +55,13 @@ def project(S: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
 
 @njit(cache=True)
 def _pattern_offsets(ci):
-    """Where ``ci``'s two compressed patterns (``S_P``'s columns, then ``S_B``'s) and the list of ``S_P``'s rows
-    (its length first) start (:attr:`hexapod_pin.model.HexapodModel.mass_pattern`)."""
+    """Where ``ci``'s two compressed patterns (``S_P``'s columns, then ``S_B``'s) start, and the range
+    ``[lo, hi)`` of the rows where ``S_P`` can be nonzero (:attr:`hexapod_pin.model.HexapodModel.mass_pattern`)."""
     nv = ci[42]
     o_p = CI_SIZE
     o_b = o_p + nv + 1 + ci[o_p + nv]
     o_rows = o_b + nv + 1 + ci[o_b + nv]
-    return o_p, o_b, o_rows
+    return o_p, o_b, ci[o_rows], ci[o_rows + 1]
 
 
 @njit(cache=True)
@@ -71,12 +71,12 @@ def mass_times(M_t, S, ci, which, p_rows, out) -> None:
     where ``S = S_P`` (``which = 0``: platform and legs) or ``S = S_B`` (``which = 1``: base and legs) can be
     nonzero; a fifth to a third of the entries. With ``p_rows`` only the rows where ``S_P`` can be nonzero are
     written (all that ``S_P^T M_t S`` needs); the others are left as they are."""
-    o_p, o_b, o_rows = _pattern_offsets(ci)
+    o_p, o_b, lo, hi = _pattern_offsets(ci)
     starts = o_p if which == 0 else o_b
     columns = starts + ci[42] + 1
-    n = ci[o_rows] if p_rows else ci[42]
-    for r in range(n):
-        i = ci[o_rows + 1 + r] if p_rows else r
+    if not p_rows:
+        lo, hi = 0, ci[42]
+    for i in range(lo, hi):
         o0 = o1 = o2 = o3 = o4 = o5 = 0.0
         for p in range(ci[starts + i], ci[starts + i + 1]):
             j = ci[columns + p]
@@ -103,19 +103,22 @@ def transpose_times(S, X, out) -> None:
 
 @njit(cache=True)
 def platform_transpose_times(S_P, X, ci, symmetric, out) -> None:
-    """``out (6, 6) = S_P^T X`` over the rows where ``S_P`` can be nonzero (``ci``'s list); with ``symmetric``
-    (``X = M_t S_P``) the upper triangle, mirrored."""
-    o_rows = _pattern_offsets(ci)[2]
-    n = ci[o_rows]
+    """``out (6, 6) = S_P^T X`` over the rows where ``S_P`` can be nonzero (a range, from ``ci``); with
+    ``symmetric`` (``X = M_t S_P``) the upper triangle, mirrored."""
+    lo, hi = _pattern_offsets(ci)[2:]
     for r in range(6):
-        for c in range(r if symmetric else 0, 6):
-            acc = 0.0
-            for k in range(n):
-                i = ci[o_rows + 1 + k]
-                acc += S_P[i, r] * X[i, c]
-            out[r, c] = acc
-            if symmetric:
-                out[c, r] = acc
+        for c in range(6):
+            out[r, c] = 0.0
+    for i in range(lo, hi):
+        for r in range(6):
+            s = S_P[i, r]
+            if s != 0.0:
+                for c in range(r if symmetric else 0, 6):
+                    out[r, c] += s * X[i, c]
+    if symmetric:
+        for r in range(6):
+            for c in range(r):
+                out[r, c] = out[c, r]
 
 
 @njit(cache=True)

@@ -283,7 +283,7 @@ class HexapodModel:
         )
         #: Where ``crba``'s matrix can be nonzero (:func:`mass_matrix_pattern`). After the constants, ``ci`` holds it
         #: as compressed rows twice: restricted to the columns where ``S_P`` can be nonzero (platform and legs), then
-        #: to those of ``S_B`` (base and legs), then the list of ``S_P``'s rows: ``loop_kernel.mass_times``.
+        #: to those of ``S_B`` (base and legs), then the range of ``S_P``'s rows: ``loop_kernel.mass_times``.
         self.mass_pattern = mass_matrix_pattern(m)
         legs = list(self.leg_v.ravel())
         rows_P = legs + list(range(self.platform_v, self.platform_v + 6))
@@ -294,7 +294,9 @@ class HexapodModel:
             keep[rows] = True
             pattern = self.mass_pattern & keep[None, :]
             packed += [np.concatenate([[0], np.cumsum(pattern.sum(axis=1))]), np.nonzero(pattern)[1]]
-        packed += [[len(rows_P)], sorted(rows_P)]  # then the rows where S_P can be nonzero, their count first
+        lo, hi = min(rows_P), max(rows_P) + 1  # then the rows where S_P can be nonzero: one range in this tree
+        assert sorted(rows_P) == list(range(lo, hi))
+        packed += [[lo, hi]]
         self._ci = np.concatenate(packed).astype(np.int64)
         assert self._cf.shape == (CF_SIZE,) and self._ci.shape[0] > CI_SIZE + 2 * self.nv
 
