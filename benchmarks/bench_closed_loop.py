@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> dict:
     lines += [
         "",
         f"Where the time goes: cProfile of study 2 under control ({args.duration:g} s; the plant's `step` holds its "
-        "eight Pinocchio calls per RK4 step, the controller's `generalized_force` its `rnea`):",
+        "eight Pinocchio calls per RK4 step, the controller's `servo_moments` its `rnea`):",
         "",
         profile,
     ]
