@@ -159,7 +159,7 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
     zero = np.zeros((n, 6))
     F, cond = np.empty((n, 6)), np.empty(n)
     platform_forces_batch(M, M_B, G, g, zero if A is None else A, zero if Ab is None else Ab, J_p, F, cond)
-    _check_singular(cond)  # the workspace check (if asked for) bounds the scaled condition number much lower
+    _check_singular(cond, J_p)  # the workspace check (if asked for) bounds the scaled condition number much lower
     return DynamicsResult(F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
 
 
@@ -186,13 +186,23 @@ def _rnea_batch(hm: HexapodModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -
     return tau.T
 
 
-def _check_singular(cond: np.ndarray) -> None:
-    """Refuse a batch whose ``J_p`` is (near-)singular, naming the first sample: ``cond (N,)`` is the 1-norm
-    condition number of ``J_p^T`` (:func:`~hexapod_pin.loop_kernel.platform_forces_batch`)."""
+def _check_singular(cond_1: np.ndarray, J_p: np.ndarray) -> None:
+    """Refuse a batch whose ``J_p`` ``(N, 6, 6)`` is (near-)singular, naming the first sample: 2-norm condition
+    number at or above :data:`~hexapod_pin.singularity.PARALLEL_SINGULAR_COND`.
+
+    ``cond_1 (N,)`` is the 1-norm condition number of ``J_p^T`` from the forces' LU
+    (:func:`~hexapod_pin.loop_kernel.platform_forces_batch`). Since ``cond_2 <= 6 cond_1`` for 6 x 6 matrices, a
+    sample with ``6 cond_1`` below the threshold is accepted as it is; only the others need the SVD.
+    """
+    doubt = np.flatnonzero(~(6.0 * cond_1 < PARALLEL_SINGULAR_COND))
+    if doubt.size == 0:
+        return
+    cond = np.linalg.cond(J_p[doubt])
     bad = ~(cond < PARALLEL_SINGULAR_COND)
     if np.any(bad):
-        k = int(np.argmax(bad))
-        raise SingularityError("parallel", f"J_p is singular at sample {k} (cond_1 = {cond[k]:.3g})", float(cond[k]))
+        i = int(np.argmax(bad))
+        k = int(doubt[i])
+        raise SingularityError("parallel", f"J_p is singular at sample {k} (cond = {cond[i]:.3g})", float(cond[i]))
 
 
 def mass_matrix(

@@ -154,8 +154,8 @@ def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
 @njit(cache=True)
 def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F, cond) -> None:
     """``F = J_p^-T (M A + M_B A_B + G + g)`` over a batch (``A``, ``A_B``: ``(N, 6)``, zeros when absent), and
-    ``cond (N,)``: the 1-norm condition number of ``J_p^T`` from the same factorisation (``inf`` when singular;
-    within a factor 6 of the 2-norm one), which the caller refuses above its threshold."""
+    ``cond (N,)``: the 1-norm condition number of ``J_p^T`` from the same factorisation (``inf`` when singular).
+    It bounds the 2-norm one, ``cond_2 <= 6 cond_1``, so that the caller needs an SVD only where it is large."""
     LU, e = np.empty((6, 6)), np.empty(6)
     piv = np.empty(6, dtype=np.int64)
     rhs, x = np.empty(6), np.empty(6)

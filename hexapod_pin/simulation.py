@@ -681,7 +681,7 @@ def simulate(
     if on_limit not in ("raise", "stop"):
         raise InputError(f"on_limit: expected 'raise' or 'stop', got {on_limit!r}")
     n = round(duration * rate)
-    plant.prepare_base(base, duration)
+    plant.prepare_base(base, max(duration, n * Tc))  # the steps run: n samples of n_sub steps
     t_rec = np.arange(n + 1) * Tc
     bs = base.sample(t_rec)
     rs = reference.sample(t_rec)
@@ -724,7 +724,7 @@ def simulate(
     dt, integrator = plant.dt, plant.integrator
     if red is not None:
         red_step, base_rows = red.step, plant._base_row_views
-        assert len(base_rows) >= 2 * n * n_sub + 1  # prepare_base tabulated the whole run on the half-step grid
+        last_row = len(base_rows) - 1
     for k in range(n_clamped, n + 1):
         t = k * Tc
         if q is None:
@@ -746,22 +746,21 @@ def simulate(
         meas = sensors(true) if sensors is not None else true
         ref = Reference.unchecked(r_pose[k], r_twist[k], r_acc[k])
         u = update(meas, ref) if update is not None else zero6
+        if delay_samples:
+            pending.append(np.array(u, dtype=float))  # a copy: a controller may reuse its output buffer
+            u = pending.pop(0)
+        if saturation is not None:
+            u = np.clip(u, -saturation, saturation)
         if type(u) is not np.ndarray or u.dtype != np.float64:
             u = np.asarray(u, dtype=float)
         if u.shape != (6,):
             res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
             raise SimulationError(f"the controller returned servo moments of shape {u.shape}, expected (6,)", res)
-        if not math.isfinite(u @ u) and not np.isfinite(u).all():  # the dot first: cheaper, exact when finite
-            u_rec[k], controlled[k] = u, True  # the partial record ends with the offending output
-            res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
-            raise SimulationError(f"the controller returned non-finite servo moments at t = {t:.6f} s: {u}", res)
-        if delay_samples:
-            pending.append(u.copy())  # a copy: a controller may reuse its output buffer
-            u = pending.pop(0)
-        if saturation is not None:
-            u = np.clip(u, -saturation, saturation)
         u_rec[k] = u
         controlled[k] = True
+        if not math.isfinite(u @ u) and not np.isfinite(u).all():  # the dot first: cheaper, exact when finite
+            res = _result(rec, t_rec, closure, energy, work, controlled, events, k, plant, controller)
+            raise SimulationError(f"the controller returned non-finite servo moments at t = {t:.6f} s: {u}", res)
         energy[k], work[k] = plant_energy(q, v), W
         if observed and red.rk[RK_STATUS] == STATUS_OK:  # the compiled end of the last step checked every limit
             limit = None
@@ -777,8 +776,8 @@ def simulate(
         if k == n:
             break
         for j in range(n_sub):
-            if red is not None:  # the reduced step on the base table's rows (t + j dt is on its grid)
-                i = 2 * (k * n_sub + j)
+            i = 2 * (k * n_sub + j)
+            if red is not None and i + 2 <= last_row:  # the reduced step on the base table's rows (its grid)
                 q, v, dW = red_step(q, v, t + j * dt, u, *base_rows[i : i + 3], dt, integrator)
             else:
                 q, v, dW = plant.step(q, v, t + j * dt, u, base)

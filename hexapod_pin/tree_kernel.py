@@ -165,13 +165,13 @@ def tree_state(
         r12 = math.hypot(eu1, eu2)
         th1 = math.atan2(-eu1, eu2)
         th2 = math.atan2(eu0, r12)
-        # cos and sin of both angles from the direction itself (no trigonometric call; atan2's own conventions)
+        # cos and sin of both angles from the direction itself (no trigonometric call); where it does not define
+        # them (theta2 = +-90 deg, or a non-finite direction: NaN fails the test) the functions of atan2's angles
         if r12 > 0.0:
-            c1, s1 = eu2 / r12, -eu1 / r12
+            n12 = math.hypot(eu0, r12)
+            c1, s1, c2, s2 = eu2 / r12, -eu1 / r12, r12 / n12, eu0 / n12
         else:
-            c1, s1 = 1.0, 0.0
-        n12 = math.hypot(eu0, r12)
-        c2, s2 = r12 / n12, eu0 / n12
+            c1, s1, c2, s2 = math.cos(th1), math.sin(th1), math.cos(th2), math.sin(th2)
         # Spherical joint: the leg direction in {M} against the mounting axis.
         em0 = R[0, 0] * ex + R[1, 0] * ey + R[2, 0] * ez
         em1 = R[0, 1] * ex + R[1, 1] * ey + R[2, 1] * ez

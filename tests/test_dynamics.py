@@ -31,7 +31,7 @@ from hexapod_pin import (
     platform_dynamics,
     rotation_matrix,
 )
-from hexapod_pin.kinematics import twist_from_pose_rate
+from hexapod_pin.kinematics import platform_jacobian, twist_from_pose_rate
 from hexapod_pin.model import STANDARD_GRAVITY
 from hexapod_pin.newton_euler import NewtonEulerModel
 from hexapod_pin.newton_euler import inverse_dynamics as ne_inverse_dynamics
@@ -587,6 +587,23 @@ def test_torsion_singularity_raises(design, gamma):
     with pytest.raises(SingularityError) as info:
         ne_inverse_dynamics(NewtonEulerModel(design), p, z, z)
     assert info.value.kind == "parallel"
+
+
+def test_the_singularity_refusal_is_on_the_2_norm_condition_number(design):
+    """Just inside the threshold in the 2-norm (the cheap 1-norm bound is above it) the forces are returned; at
+    the torsion singularity the error carries the 2-norm condition number."""
+    z = np.zeros(6)
+    model = _model(design, "mimic", False)
+    p = design.home_pose.copy()
+    p[5] = np.pi / 2 - 1.5e-7
+    J = platform_jacobian(design, p)
+    assert np.linalg.cond(J) < 1e8 < np.linalg.cond(J.T, 1)
+    assert np.all(np.isfinite(inverse_dynamics(model, p, z, z, check_workspace=False).F))
+    p[5] = np.pi / 2
+    with pytest.raises(SingularityError) as info:
+        inverse_dynamics(model, np.stack([design.home_pose, p]), z, z, check_workspace=False)
+    assert "sample 1" in str(info.value)
+    assert info.value.condition_number == pytest.approx(np.linalg.cond(platform_jacobian(design, p)), rel=1e-6)
 
 
 def test_bad_model_arguments_raise_input_error(design):

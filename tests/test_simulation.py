@@ -684,4 +684,46 @@ def test_the_loops_energy_function_is_the_plants_energy(design, spindle):
     plant = Plant(design, spindle=spindle, dt=1e-3)
     base = BandLimitedNoise(range(6), SMALL_NOISE, duration=1.0, seed=14)
     q, v = plant.initial_state(design.home_pose, np.full(6, 0.05), base, 0.3)
-    assert plant.energy_function()(q, v) == plant.energy(q, v)
+    kinetic, potential = plant.model.energy(q, v)  # two separate Pinocchio calls (mimic: crba and the bodies)
+    assert abs(plant.energy_function()(q, v) - (kinetic + potential)) <= 1e-12 * max(1.0, abs(potential))
+    assert kinetic > 1e-6  # the state moves: the kinetic part is tested too
+
+
+def test_steps_finer_than_the_control_period_over_a_partial_last_period(design, internal):
+    """n_sub > 1 with a duration that is not a whole number of control periods: the run covers its samples (the
+    base table holds every step), equal to the run over the whole periods."""
+    ctrl = StabilizationTracking(internal, rate=100.0)
+    base = BandLimitedNoise(range(6), SMALL_NOISE, duration=1.0, seed=15)
+    a = simulate(Plant(design, dt=1e-3), ctrl, duration=0.0151, base=base)
+    b = simulate(Plant(design, dt=1e-3), StabilizationTracking(internal, rate=100.0), duration=0.02, base=base)
+    assert a.t[-1] == pytest.approx(0.02) and np.array_equal(a.pose, b.pose)
+
+
+class _BlowUp(Controller):
+    """Huge moments from 3 ms on: the state overflows."""
+
+    name = "blow-up"
+
+    def update(self, m, ref):
+        return np.full(6, 1e300 if m.t >= 0.003 else 0.0)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # numpy warns about the overflow before the check
+@pytest.mark.parametrize("formulation", ["reduced", "tree"])
+def test_a_state_that_overflows_raises_a_simulation_error_with_the_record(design, internal, formulation):
+    with pytest.raises(SimulationError, match="non-finite state") as info:
+        simulate(Plant(design, dt=1e-3, formulation=formulation), _BlowUp(internal), duration=0.02)
+    assert info.value.result is not None and info.value.result.t[-1] == pytest.approx(0.003)
+
+
+class _Infinite(Controller):
+    name = "infinite"
+
+    def update(self, m, ref):
+        return np.full(6, np.inf)
+
+
+def test_saturation_clips_an_infinite_output_before_it_is_checked(design, internal):
+    """The applied (delayed, saturated) moments are what is checked: +-inf saturates to the limit."""
+    res = simulate(Plant(design, dt=1e-3, saturation=0.5), _Infinite(internal), duration=0.01)
+    assert np.all(res.servo_moments[res.controlled] == 0.5)
