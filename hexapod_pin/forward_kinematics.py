@@ -24,7 +24,7 @@ from numba import njit
 from ._checks import as_array
 from .design import HexapodDesign
 from .errors import AssemblyModeError, ConvergenceError, SingularityError, WorkspaceError
-from .kinematics import check_pose_array
+from .kinematics import check_pose_array, legs_kernel
 from .loop_kernel import _lu_factor6, _lu_solve6
 from .rotations import CARDAN_SINGULAR_COS, cardan_angles, rotation_matrix
 from .singularity import PARALLEL_SINGULAR_COND
@@ -173,22 +173,6 @@ def _raise_failures(status, at, cond, det, iters, res, tol, batch) -> None:
 
 
 @njit(cache=True)
-def _legs(R, t, u, anchors, b, J) -> None:
-    """Leg lengths ``b (6,)`` and ``J_p (6, 6)`` of one pose (``kinematics.legs_from_transform``, compiled)."""
-    for i in range(6):
-        ox, oy, oz = anchors[i, 0], anchors[i, 1], anchors[i, 2]
-        rx = R[0, 0] * ox + R[0, 1] * oy + R[0, 2] * oz
-        ry = R[1, 0] * ox + R[1, 1] * oy + R[1, 2] * oz
-        rz = R[2, 0] * ox + R[2, 1] * oy + R[2, 2] * oz
-        bx, by, bz = t[0] + rx - u[i, 0], t[1] + ry - u[i, 1], t[2] + rz - u[i, 2]
-        bi = math.sqrt(bx * bx + by * by + bz * bz)
-        ex, ey, ez = bx / bi, by / bi, bz / bi
-        b[i] = bi
-        J[i, 0], J[i, 1], J[i, 2] = ex, ey, ez
-        J[i, 3], J[i, 4], J[i, 5] = ry * ez - rz * ey, rz * ex - rx * ez, rx * ey - ry * ex
-
-
-@njit(cache=True)
 def _rotate(theta, R) -> None:
     """``R <- exp(theta^) R`` (Rodrigues, with ``rotations.exp_so3``'s series below 1e-8 rad)."""
     angle = math.sqrt(theta[0] ** 2 + theta[1] ** 2 + theta[2] ** 2)
@@ -224,7 +208,7 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
         sign0 = 0.0
         status[k] = _NOT_CONVERGED
         for it in range(max_iter + 1):
-            _legs(R[k], t[k], u[k], anchors, bl, J)
+            legs_kernel(R[k], t[k], u[k], anchors, bl, J)
             worst = 0.0
             for i in range(6):
                 r[i] = b[k, i] - bl[i]

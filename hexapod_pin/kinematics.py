@@ -14,13 +14,16 @@ Every function accepts a leading batch shape ``(...)`` on ``pose`` and ``base_po
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ._checks import as_array
 from .design import HexapodDesign
 from .rotations import angular_velocity_matrix, cross, rotation_matrix
+from .tree_kernel import rotation_from_cardan
 
 
 @dataclass(frozen=True)
@@ -140,31 +143,53 @@ def leg_lengths_and_jacobian(
     """Leg lengths ``b`` ``(..., 6)`` [m] and ``J_p`` ``(..., 6, 6)`` only: the lean path for throughput.
 
     The same values as :func:`inverse_kinematics` and :func:`platform_jacobian`, without the joint angles and
-    the other outputs (about four times faster on large batches).
+    the other outputs, compiled (:func:`legs_kernel`).
     """
     p, z = _poses(pose, base_pose)
-    if z is None:
-        u = design.base_anchors
-    else:
-        R_B = rotation_matrix(z[..., 3:])
-        u = z[..., None, :3] + np.matmul(R_B[..., None, :, :], design.base_anchors[:, :, None])[..., 0]
-    return legs_from_transform(design, rotation_matrix(p[..., 3:]), p[..., :3], u)
+    batch = p.shape[:-1]
+    n = int(np.prod(batch, dtype=int))
+    P = np.ascontiguousarray(p.reshape(n, 6))
+    Z = np.zeros((0, 6)) if z is None else np.ascontiguousarray(z.reshape(n, 6))
+    b, J = np.empty((n, 6)), np.empty((n, 6, 6))
+    c = np.ascontiguousarray
+    _legs_batch(P, Z, c(design.platform_anchors, dtype=float), c(design.base_anchors, dtype=float), b, J)
+    return b.reshape(batch + (6,)), J.reshape(batch + (6, 6))
 
 
-def legs_from_transform(
-    design: HexapodDesign, R_IM: np.ndarray, t: np.ndarray, u: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """``b`` ``(..., 6)`` and ``J_p`` ``(..., 6, 6)`` from the platform rotation ``(..., 3, 3)``, the TCP position
-    ``(..., 3)`` and the U-joint centres ``u_i`` in {I} (``(..., 6, 3)`` or ``(6, 3)``), without input checks (the
-    kernel of :func:`leg_lengths_and_jacobian` and of the forward kinematics' Newton steps)."""
-    r = np.matmul(R_IM[..., None, :, :], design.platform_anchors[:, :, None])[..., 0]  # T_IM o_i, (..., 6, 3)
-    bv = t[..., None, :] + r - u
-    b = np.sqrt(np.einsum("...ij,...ij->...i", bv, bv))
-    e = bv / b[..., None]
-    J = np.empty((*b.shape, 6))
-    J[..., :3] = e
-    J[..., 3:] = cross(r, e)
-    return b, J
+@njit(cache=True)
+def _legs_batch(pose, base_pose, anchors, base_anchors, b, J) -> None:
+    """:func:`leg_lengths_and_jacobian` over poses ``(N, 6)``; ``base_pose`` ``(N, 6)``, or ``(0, 6)`` for a base
+    at rest at {I}."""
+    R, R_B, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((6, 3))
+    u[:, :] = base_anchors
+    for k in range(pose.shape[0]):
+        rotation_from_cardan(pose[k, 3:], R)
+        if base_pose.shape[0] > 0:
+            rotation_from_cardan(base_pose[k, 3:], R_B)
+            for i in range(6):
+                for r in range(3):
+                    u[i, r] = base_pose[k, r] + R_B[r, 0] * base_anchors[i, 0] + R_B[r, 1] * base_anchors[i, 1]
+                    u[i, r] += R_B[r, 2] * base_anchors[i, 2]
+        legs_kernel(R, pose[k, :3], u, anchors, b[k], J[k])
+
+
+@njit(cache=True)
+def legs_kernel(R, t, u, anchors, b, J) -> None:
+    """Leg lengths ``b (6,)`` and ``J_p (6, 6)`` of one pose, compiled: the platform rotation ``R (3, 3)``, the TCP
+    position ``t (3,)`` and the U-joint centres ``u (6, 3)`` in {I}; ``anchors (6, 3)`` in {M}. Row ``i`` of
+    ``J_p`` is ``[e_i, (R o_i) x e_i]`` (eq. 20). The kernel of :func:`leg_lengths_and_jacobian` and of the
+    forward kinematics' Newton steps."""
+    for i in range(6):
+        ox, oy, oz = anchors[i, 0], anchors[i, 1], anchors[i, 2]
+        rx = R[0, 0] * ox + R[0, 1] * oy + R[0, 2] * oz
+        ry = R[1, 0] * ox + R[1, 1] * oy + R[1, 2] * oz
+        rz = R[2, 0] * ox + R[2, 1] * oy + R[2, 2] * oz
+        bx, by, bz = t[0] + rx - u[i, 0], t[1] + ry - u[i, 1], t[2] + rz - u[i, 2]
+        bi = math.sqrt(bx * bx + by * by + bz * bz)
+        ex, ey, ez = bx / bi, by / bi, bz / bi
+        b[i] = bi
+        J[i, 0], J[i, 1], J[i, 2] = ex, ey, ez
+        J[i, 3], J[i, 4], J[i, 5] = ry * ez - rz * ey, rz * ex - rx * ez, rx * ey - ry * ex
 
 
 def leg_lengths(design: HexapodDesign, pose: object, base_pose: object | None = None) -> np.ndarray:

@@ -219,5 +219,12 @@ def test_lean_leg_lengths_and_jacobian_equal_the_full_inverse_kinematics(design)
         k = inverse_kinematics(design, poses, base)
         assert b.shape == (3, 100, 6) and J.shape == (3, 100, 6, 6)
         assert np.max(np.abs(b - k.b)) < IK_TOL and np.max(np.abs(J - k.J_p)) < IK_TOL
+    # one pose, and one pose against many base poses (broadcast)
+    b1, J1 = leg_lengths_and_jacobian(design, poses[0, 0])
+    assert b1.shape == (6,) and J1.shape == (6, 6)
+    assert np.max(np.abs(b1 - inverse_kinematics(design, poses[0, 0]).b)) < IK_TOL
+    bb, Jb = leg_lengths_and_jacobian(design, poses[0, 0], bases[0])
+    kb = inverse_kinematics(design, poses[0, 0], bases[0])
+    assert bb.shape == (100, 6) and np.max(np.abs(bb - kb.b)) < IK_TOL and np.max(np.abs(Jb - kb.J_p)) < IK_TOL
     with pytest.raises(InputError):
         leg_lengths_and_jacobian(design, [0, 0, np.nan, 0, 0, 0])
