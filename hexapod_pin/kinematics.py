@@ -160,17 +160,24 @@ def leg_lengths_and_jacobian(
 def _legs_batch(pose, base_pose, anchors, base_anchors, b, J) -> None:
     """:func:`leg_lengths_and_jacobian` over poses ``(N, 6)``; ``base_pose`` ``(N, 6)``, or ``(0, 6)`` for a base
     at rest at {I}."""
-    R, R_B, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((6, 3))
+    R, R_B, u = np.empty((3, 3)), np.eye(3), np.empty((6, 3))
     u[:, :] = base_anchors
     for k in range(pose.shape[0]):
         rotation_from_cardan(pose[k, 3:], R)
         if base_pose.shape[0] > 0:
-            rotation_from_cardan(base_pose[k, 3:], R_B)
-            for i in range(6):
-                for r in range(3):
-                    u[i, r] = base_pose[k, r] + R_B[r, 0] * base_anchors[i, 0] + R_B[r, 1] * base_anchors[i, 1]
-                    u[i, r] += R_B[r, 2] * base_anchors[i, 2]
+            base_points(base_pose[k], base_anchors, R_B, u)
         legs_kernel(R, pose[k, :3], u, anchors, b[k], J[k])
+
+
+@njit(cache=True)
+def base_points(base_pose, base_anchors, R_B, u) -> None:
+    """The base rotation ``R_B (3, 3)`` and the U-joint centres ``u (6, 3)`` in {I} of one base pose ``(6,)``
+    (``base_anchors (6, 3)`` in {B}), compiled."""
+    rotation_from_cardan(base_pose[3:], R_B)
+    for i in range(6):
+        for r in range(3):
+            u[i, r] = base_pose[r] + R_B[r, 0] * base_anchors[i, 0] + R_B[r, 1] * base_anchors[i, 1]
+            u[i, r] += R_B[r, 2] * base_anchors[i, 2]
 
 
 @njit(cache=True)

@@ -91,17 +91,6 @@ def mass_times(M_t, S, ci, which, p_rows, out) -> None:
 
 
 @njit(cache=True)
-def transpose_times(S, X, out) -> None:
-    """``out (6, 6) = S^T X`` for ``S, X (nv, 6)``."""
-    for r in range(6):
-        for c in range(6):
-            acc = 0.0
-            for i in range(S.shape[0]):
-                acc += S[i, r] * X[i, c]
-            out[r, c] = acc
-
-
-@njit(cache=True)
 def platform_transpose_times(S_P, X, ci, symmetric, out) -> None:
     """``out (6, 6) = S_P^T X`` over the rows where ``S_P`` can be nonzero (a range, from ``ci``); with
     ``symmetric`` (``X = M_t S_P``) the upper triangle, mirrored."""
@@ -337,16 +326,6 @@ def advance_pose(x: np.ndarray, V: np.ndarray, dt: float, out: np.ndarray) -> No
     n = math.sqrt(out[3] ** 2 + out[4] ** 2 + out[5] ** 2 + out[6] ** 2)
     for i in range(3, 7):
         out[i] /= n
-
-
-@njit(cache=True)
-def servo_moments(J_p: np.ndarray, rhs: np.ndarray, pitch: float) -> np.ndarray:
-    """``P J_p^-T rhs`` ``(6,)``: the spindle moments [N m] for the platform force ``rhs = J_p^T F``."""
-    out = np.empty(6)
-    solve_transposed6(J_p, rhs, out)
-    for i in range(6):
-        out[i] *= pitch
-    return out
 
 
 @njit(cache=True)
@@ -673,9 +652,7 @@ __all__ = [
     "rk_observe",
     "rk_pose_twist",
     "rk_rates",
-    "servo_moments",
     "servo_moments_from_tree",
     "solve_transposed6",
-    "transpose_times",
     "tree_state_rk",
 ]

@@ -19,7 +19,14 @@ from numba import njit
 from ._checks import as_array
 from .design import HexapodDesign
 from .errors import InputError, WorkspaceError
-from .kinematics import check_pose_array, inverse_kinematics, platform_jacobian, scaled_jacobian
+from .kinematics import (
+    base_points,
+    check_pose_array,
+    inverse_kinematics,
+    legs_kernel,
+    platform_jacobian,
+    scaled_jacobian,
+)
 from .tree_kernel import rotation_from_cardan
 
 #: :func:`require_in_workspace` trusts the compiled margins above this (they agree with
@@ -239,35 +246,24 @@ def smallest_margins(design: HexapodDesign, pose: np.ndarray, base_pose: np.ndar
 @njit(cache=True)
 def _smallest_margins(pose, base_pose, anchors, base_anchors, R_BU, axes, b_min, b_max, u_limit, s_limit, inv_L,
                       c_max, out) -> None:  # fmt: skip
-    """:func:`workspace_margins`'s ``margin`` per pose: the same leg geometry as :func:`inverse_kinematics` (the
-    leg direction in {U_i} for the U-joint angles, in {M} for the cone angle) and the scaled ``cond(J_p)``."""
+    """:func:`workspace_margins`'s ``margin`` per pose: the legs of :func:`~hexapod_pin.kinematics.legs_kernel`,
+    the leg direction in {U_i} for the U-joint angles and in {M} for the cone angle (as :func:`inverse_kinematics`),
+    and the scaled ``cond(J_p)``."""
     half_stroke = 0.5 * (b_max - b_min)
-    J = np.empty((6, 6))
-    n = pose.shape[0]
-    R, R_B = np.empty((n, 3, 3)), np.empty((n, 3, 3))
-    t, t_B = pose[:, :3], base_pose[:, :3]
-    for k in range(n):
-        rotation_from_cardan(pose[k, 3:], R[k])
-        rotation_from_cardan(base_pose[k, 3:], R_B[k])
-    for k in range(n):
+    R, R_B, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((6, 3))
+    b, J = np.empty(6), np.empty((6, 6))
+    for k in range(pose.shape[0]):
+        rotation_from_cardan(pose[k, 3:], R)
+        base_points(base_pose[k], base_anchors, R_B, u)
+        legs_kernel(R, pose[k, :3], u, anchors, b, J)
         worst = np.inf
         for i in range(6):
-            o = anchors[i]
-            r0 = R[k, 0, 0] * o[0] + R[k, 0, 1] * o[1] + R[k, 0, 2] * o[2]
-            r1 = R[k, 1, 0] * o[0] + R[k, 1, 1] * o[1] + R[k, 1, 2] * o[2]
-            r2 = R[k, 2, 0] * o[0] + R[k, 2, 1] * o[1] + R[k, 2, 2] * o[2]
-            u = base_anchors[i]
-            h0 = R_B[k, 0, 0] * u[0] + R_B[k, 0, 1] * u[1] + R_B[k, 0, 2] * u[2]
-            h1 = R_B[k, 1, 0] * u[0] + R_B[k, 1, 1] * u[1] + R_B[k, 1, 2] * u[2]
-            h2 = R_B[k, 2, 0] * u[0] + R_B[k, 2, 1] * u[1] + R_B[k, 2, 2] * u[2]
-            b0, b1, b2 = t[k, 0] + r0 - t_B[k, 0] - h0, t[k, 1] + r1 - t_B[k, 1] - h1, t[k, 2] + r2 - t_B[k, 2] - h2
-            b = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
-            e0, e1, e2 = b0 / b, b1 / b, b2 / b
-            worst = min(worst, min(b - b_min, b_max - b) / half_stroke)
+            e0, e1, e2 = J[i, 0], J[i, 1], J[i, 2]
+            worst = min(worst, min(b[i] - b_min, b_max - b[i]) / half_stroke)
             # the direction in {B}, then in {U_i}
-            f0 = R_B[k, 0, 0] * e0 + R_B[k, 1, 0] * e1 + R_B[k, 2, 0] * e2
-            f1 = R_B[k, 0, 1] * e0 + R_B[k, 1, 1] * e1 + R_B[k, 2, 1] * e2
-            f2 = R_B[k, 0, 2] * e0 + R_B[k, 1, 2] * e1 + R_B[k, 2, 2] * e2
+            f0 = R_B[0, 0] * e0 + R_B[1, 0] * e1 + R_B[2, 0] * e2
+            f1 = R_B[0, 1] * e0 + R_B[1, 1] * e1 + R_B[2, 1] * e2
+            f2 = R_B[0, 2] * e0 + R_B[1, 2] * e1 + R_B[2, 2] * e2
             g0 = R_BU[i, 0, 0] * f0 + R_BU[i, 1, 0] * f1 + R_BU[i, 2, 0] * f2
             g1 = R_BU[i, 0, 1] * f0 + R_BU[i, 1, 1] * f1 + R_BU[i, 2, 1] * f2
             g2 = R_BU[i, 0, 2] * f0 + R_BU[i, 1, 2] * f1 + R_BU[i, 2, 2] * f2
@@ -275,17 +271,15 @@ def _smallest_margins(pose, base_pose, anchors, base_anchors, R_BU, axes, b_min,
             th2 = math.atan2(g0, math.hypot(g1, g2))
             worst = min(worst, (u_limit - max(abs(th1), abs(th2))) / u_limit)
             # the direction in {M} against the spherical joint's axis
-            m0 = R[k, 0, 0] * e0 + R[k, 1, 0] * e1 + R[k, 2, 0] * e2
-            m1 = R[k, 0, 1] * e0 + R[k, 1, 1] * e1 + R[k, 2, 1] * e2
-            m2 = R[k, 0, 2] * e0 + R[k, 1, 2] * e1 + R[k, 2, 2] * e2
-            n = axes[i]
-            c0, c1, c2 = m1 * n[2] - m2 * n[1], m2 * n[0] - m0 * n[2], m0 * n[1] - m1 * n[0]
-            sph = math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), m0 * n[0] + m1 * n[1] + m2 * n[2])
+            m0 = R[0, 0] * e0 + R[1, 0] * e1 + R[2, 0] * e2
+            m1 = R[0, 1] * e0 + R[1, 1] * e1 + R[2, 1] * e2
+            m2 = R[0, 2] * e0 + R[1, 2] * e1 + R[2, 2] * e2
+            a = axes[i]
+            c0, c1, c2 = m1 * a[2] - m2 * a[1], m2 * a[0] - m0 * a[2], m0 * a[1] - m1 * a[0]
+            sph = math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), m0 * a[0] + m1 * a[1] + m2 * a[2])
             worst = min(worst, (s_limit - sph) / s_limit)
-            J[i, 0], J[i, 1], J[i, 2] = e0, e1, e2
-            J[i, 3] = (r1 * e2 - r2 * e1) * inv_L
-            J[i, 4] = (r2 * e0 - r0 * e2) * inv_L
-            J[i, 5] = (r0 * e1 - r1 * e0) * inv_L
+            for j in range(3, 6):
+                J[i, j] *= inv_L
         sv = np.linalg.svd(J)[1]
         cond = sv[0] / max(sv[-1], 2.2250738585072014e-308)
         out[k] = min(worst, (c_max - cond) / (c_max - 1.0))

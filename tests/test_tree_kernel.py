@@ -226,7 +226,7 @@ def test_dynamics_read_the_models_gravity_at_call_time(design):
 def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exact(design, spindle, moving_base):
     """``crba`` is exactly zero where :func:`mass_matrix_pattern` says so (random states), the pattern is no larger
     than the tree's branches make it, and the compiled products over it equal the dense ones."""
-    from hexapod_pin.loop_kernel import mass_times, platform_transpose_times, transpose_times
+    from hexapod_pin.loop_kernel import mass_times, platform_transpose_times
     from hexapod_pin.model import mass_matrix_pattern
 
     model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
@@ -250,8 +250,6 @@ def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exa
             expected = S_P.T @ dense
             scale = max(1.0, float(np.max(np.abs(expected))))
             out = np.empty((6, 6))
-            transpose_times(S_P, MS, out)
-            assert np.max(np.abs(out - expected)) <= 1e-12 * scale
             MS[:] = np.nan  # only S_P's rows are formed and read
             mass_times(M_t, np.ascontiguousarray(S), model._ci, which, True, MS)
             platform_transpose_times(S_P, MS, model._ci, which == 0, out)
