@@ -51,10 +51,11 @@ Conditioning limit
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
-from .design import HexapodDesign, RigidBody, box_inertia, cylinder_inertia
+from .bodies import RigidBody, box_inertia, cylinder_inertia
 
 #: Radius of the lower platform's border, where the paper quotes the 42 mm excitation [m].
 BASE_PLATE_RADIUS = 0.55
@@ -69,11 +70,15 @@ _COUPLING_INERTIA = 0.2e-4
 _RATED_SPEED = 3000.0 * 2.0 * math.pi / 60.0  # 3000 rpm, the rated speed of this motor class [rad/s]
 
 
-def reference_design() -> HexapodDesign:
-    """Build the reference design (see the module docstring for the reasons)."""
+def reference_parameters() -> dict[str, Any]:
+    """The reference design's arguments to :meth:`HexapodDesign.symmetric` (the module docstring gives the reasons).
+
+    ``HexapodDesign.default()`` builds the design from them; this module sits below :mod:`hexapod_pin.design`
+    and depends only on :mod:`hexapod_pin.bodies`. Lengths [m], angles [rad], moments [N m], speed [rad/s].
+    """
     spindle_inertia = cylinder_inertia(_SPINDLE_MASS, _SPINDLE_RADIUS, _SPINDLE_LENGTH)
     spindle_inertia[2, 2] += _ROTOR_INERTIA + _COUPLING_INERTIA
-    return HexapodDesign.symmetric(
+    return dict(
         base_radius=0.50,
         platform_radius=0.30,
         base_pair_angle=math.radians(20.0),
