@@ -115,7 +115,7 @@ def test_view_of_a_garbage_or_stale_result_is_one_line(tmp_path, capsys):
 def test_huge_integer_or_missing_design_file_is_one_line_everywhere(tmp_path, capsys):
     from hexapod_pin import save_design
     from hexapod_pin.__main__ import main as package_main
-    from hexapod_pin.studies import main as studies_main
+    from hexapod_pin.study_command import main as studies_main
 
     good = save_design(HexapodDesign.default(), tmp_path / "good.toml").read_text()
     huge = tmp_path / "huge.toml"

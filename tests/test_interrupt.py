@@ -21,7 +21,8 @@ from pathlib import Path
 import pytest
 
 from hexapod_pin.atomic_io import MANIFEST, check_folder
-from hexapod_pin.studies import StudyConfig, main, run_study, write_outputs
+from hexapod_pin.studies import StudyConfig, run_study, write_outputs
+from hexapod_pin.study_command import main
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork and SIGINT")
 

@@ -1,5 +1,5 @@
 """Property-based suite, command line (issue 11): every subcommand of ``hexapod-pin`` (``cli.main(argv)``), plus
-``python -m hexapod_pin`` (``__main__.main``) and ``python -m hexapod_pin.studies`` (``studies.main``), fed
+``python -m hexapod_pin`` (``__main__.main``) and ``python -m hexapod_pin.studies`` (``study_command.main``), fed
 hostile argv lists and hostile design files.
 
 The property (:func:`check_cli`): exit status 0 (1 for ``ik --check`` outside the workspace) with valid JSON on
@@ -33,7 +33,7 @@ from test_properties_files import REFERENCE_TOML, TMP, write_file
 
 import hexapod_pin as hp
 from hexapod_pin import __main__ as package_main
-from hexapod_pin import cli, studies
+from hexapod_pin import cli, study_command
 
 # ------------------------------------------------------------------------------------------------ rendering
 #: Rendering a figure (matplotlib's tick and text layout: 1-5 s per figure) is most of a valid ``simulate`` or
@@ -387,7 +387,7 @@ def test_package_main(duration: str, design: str) -> None:
 @given(argv=simulate_argv())
 def test_studies_main(argv: list[str]) -> None:
     """``python -m hexapod_pin.studies STUDY ...``: the same argv as ``hexapod-pin simulate``."""
-    check_cli(studies.main, argv[1:])
+    check_cli(study_command.main, argv[1:])
 
 
 def test_cli_subprocess_error_is_one_line() -> None:
