@@ -1,9 +1,8 @@
 """hexapod_pin: kinematics, dynamics and control of Gough-Stewart platforms, built on Pinocchio."""
 
-__version__ = "0.1.0"
-
 # First: run as a command, Ctrl-C during the (slow) imports below exits 130 with one line, no traceback.
 from . import _entry  # noqa: F401
+from ._version import __version__ as __version__
 from .assembly_modes import AssemblyModes, assembly_modes
 from .control import (
     ComputedTorque,

@@ -310,7 +310,7 @@ class OutputFolder:
             rel = p.relative_to(stage).as_posix()
             if p.is_file() and rel != MANIFEST:
                 entries[rel] = {"bytes": p.stat().st_size, "sha256": sha256_file(p)}
-        from . import __version__
+        from ._version import __version__
 
         manifest = {
             "format": MANIFEST_FORMAT,

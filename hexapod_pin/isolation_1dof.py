@@ -36,10 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .constants import STANDARD_GRAVITY
 from .errors import DesignError
-
-#: Standard gravity [m/s^2].
-STANDARD_GRAVITY = 9.80665
 
 
 @dataclass(frozen=True)

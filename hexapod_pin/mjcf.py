@@ -51,10 +51,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .constants import STANDARD_GRAVITY
 from .design import HexapodDesign, RigidBody, merge_bodies
 from .errors import InputError
 from .kinematics import inverse_kinematics
-from .model import STANDARD_GRAVITY
 from .rotations import cardan_angles, quaternion_from_matrix
 from .urdf import comment_literal, xml_attribute
 

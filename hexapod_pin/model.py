@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from ._checks import as_array, as_non_negative, as_scalar, as_vector, broadcast_batch, require_design, require_finite
+from .constants import STANDARD_GRAVITY
 from .design import HexapodDesign
 from .errors import DesignError, InputError, InputTypeError
 from .kinematics import LegKinematics, inverse_kinematics, refuse_zero_length
@@ -51,8 +52,6 @@ SPINDLE_VARIANTS = ("mimic", "helical", "armature")
 #: Largest accepted ``| |quaternion|^2 - 1 |`` of a free-flyer (platform, base) in a tree configuration ``q``:
 #: far above the round-off of an integrated state (the plant renormalises every step), far below a wrong one.
 QUATERNION_TOLERANCE = 1e-6
-#: Standard gravity [m/s^2], along -z of {I}.
-STANDARD_GRAVITY = 9.80665
 
 
 def _se3(R: np.ndarray, p: np.ndarray) -> pin.SE3:

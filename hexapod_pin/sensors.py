@@ -37,6 +37,7 @@ import numpy as np
 from scipy import signal
 
 from ._checks import as_array, as_count, as_non_negative, as_positive
+from .constants import STANDARD_GRAVITY
 from .control import Controller, Measurement
 from .errors import InputError, InputTypeError
 from .rotations import angular_velocity_matrix
@@ -44,7 +45,6 @@ from .rotations import angular_velocity_matrix
 #: Default noise densities: gyro [deg/s/sqrt(Hz)], accelerometer [g/sqrt(Hz)].
 GYRO_DENSITY_DEG = 0.004
 ACCEL_DENSITY_G = 25e-6
-STANDARD_GRAVITY = 9.80665
 
 
 class _Lowpass:

@@ -9,7 +9,8 @@ import pytest
 from scipy.optimize import lsq_linear, minimize_scalar
 
 from hexapod_pin import DesignError, InputError, WorkspaceError, check_pose, workspace_margins
-from hexapod_pin.interference import PinocchioClearance, leg_clearances
+from hexapod_pin.collision import PinocchioClearance
+from hexapod_pin.interference import leg_clearances
 from hexapod_pin.interference_kernel import segment_distance, segment_plate_distance
 from hexapod_pin.kinematics import inverse_kinematics
 from hexapod_pin.urdf import plate_cylinders

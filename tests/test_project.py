@@ -84,3 +84,13 @@ def test_every_subpackage_is_installed():
     listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "hexapod_pin").rglob("__init__.py")}
     assert listed == found
+
+
+def test_version_is_one_number():
+    """``pyproject.toml``'s version is the package's ``__version__`` (stored in every manifest and sweep store)."""
+    import tomllib
+
+    import hexapod_pin
+
+    meta = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert meta["project"]["version"] == hexapod_pin.__version__

@@ -70,10 +70,15 @@ def register_study(
     return deco
 
 
+#: The modules that register the built-in studies, imported by name when the registry is first read: they sit
+#: above the engine (they run closed loops), so the registry names them instead of importing them.
+BUILTIN_STUDY_MODULES = ("hexapod_pin.sweeps.builtin", "hexapod_pin.sweeps.robustness")
+
+
 def studies() -> dict[str, Study]:
     """The registered studies by name (the built-in ones included)."""
-    from . import builtin, robustness  # noqa: F401  (registers the built-in studies)
-
+    for module in BUILTIN_STUDY_MODULES:
+        importlib.import_module(module)  # registers its studies (a no-op once imported)
     return dict(_REGISTRY)
 
 
