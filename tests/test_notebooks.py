@@ -29,6 +29,7 @@ EXPECTED = (
     "02_dynamics.ipynb",
     "03_vibration_isolation.ipynb",
     "04_tracking.ipynb",
+    "05_design_studies.ipynb",
     "06_payload_identification.ipynb",
     "07_state_estimation.ipynb",
 )
