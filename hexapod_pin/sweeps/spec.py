@@ -49,19 +49,31 @@ DISTRIBUTIONS = ("uniform", "normal", "loguniform", "integers", "choice")
 _TOP_KEYS = {"name", "study", "seed", "design", "fixed", "grid", "cases", "sample"}
 
 
-def design_hash(design: HexapodDesign) -> str:
-    """sha256 (hex) of the design's canonical JSON (every field but the name; floats round-trip exactly)."""
+def design_canonical(design: HexapodDesign) -> dict[str, Any]:
+    """The design as the plain data :func:`design_hash` hashes: every field but the name, bodies as
+    ``{mass, com, inertia}``, arrays as lists; a field that has a default and holds it is left out.
+
+    Leaving defaults out keeps a design's hash when a later version adds a field with a default: a store written
+    before the field existed still resumes, since its designs had, in effect, the new field's default.
+    """
     data = {}
     for f in dataclasses.fields(design):
         if f.name == "name":
             continue
         v = getattr(design, f.name)
+        if f.default is not dataclasses.MISSING and isinstance(f.default, (int, float)) and v == f.default:
+            continue
         if v is not None and hasattr(v, "mass"):
             v = {"mass": v.mass, "com": v.com.tolist(), "inertia": v.inertia.tolist()}
         elif hasattr(v, "tolist"):
             v = v.tolist()
         data[f.name] = v
-    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+    return data
+
+
+def design_hash(design: HexapodDesign) -> str:
+    """sha256 (hex) of the design's canonical JSON (:func:`design_canonical`; floats round-trip exactly)."""
+    return hashlib.sha256(json.dumps(design_canonical(design), sort_keys=True).encode()).hexdigest()
 
 
 @dataclass(frozen=True, eq=False)
