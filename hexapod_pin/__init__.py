@@ -6,8 +6,12 @@ from ._version import __version__ as __version__
 from .assembly_modes import AssemblyModes, assembly_modes
 from .control import (
     ComputedTorque,
+    Controller,
     IdealStabilization,
     InternalModel,
+    Measurement,
+    PDGains,
+    Reference,
     StabilizationTracking,
     pd_gains,
 )
@@ -27,6 +31,7 @@ from .errors import (
 )
 from .forward_kinematics import ForwardKinematicsResult, forward_kinematics
 from .kinematics import (
+    LegKinematics,
     base_jacobian,
     inverse_kinematics,
     leg_lengths_and_jacobian,
@@ -35,10 +40,11 @@ from .kinematics import (
 )
 from .model import HexapodModel, build_model
 from .rotations import cardan_angles, rotation_matrix
+from .sensors import ImuSensors, PredictiveSensors
 from .simulation import Plant, SimulationResult, simulate
-from .singularity import singularity_measures
-from .trajectories import BandLimitedNoise, Circle, FixedPose, Sinusoid
-from .workspace import check_pose, workspace_margins
+from .singularity import SingularityReport, singularity_measures
+from .trajectories import BandLimitedNoise, Circle, FixedPose, Motion, MotionSample, Sinusoid
+from .workspace import LegInterferenceError, WorkspaceReport, check_pose, workspace_margins
 
 __all__ = [
     "AssemblyModeError",
@@ -46,6 +52,7 @@ __all__ = [
     "BandLimitedNoise",
     "Circle",
     "ComputedTorque",
+    "Controller",
     "ConvergenceError",
     "DesignError",
     "DynamicsResult",
@@ -55,17 +62,28 @@ __all__ = [
     "HexapodError",
     "HexapodModel",
     "IdealStabilization",
+    "ImuSensors",
     "InputError",
     "InputTypeError",
     "InternalModel",
+    "LegInterferenceError",
+    "LegKinematics",
+    "Measurement",
+    "Motion",
+    "MotionSample",
+    "PDGains",
     "Plant",
+    "PredictiveSensors",
+    "Reference",
     "RigidBody",
     "SimulationError",
     "SimulationResult",
     "SingularityError",
+    "SingularityReport",
     "Sinusoid",
     "StabilizationTracking",
     "WorkspaceError",
+    "WorkspaceReport",
     "assembly_modes",
     "base_jacobian",
     "build_model",

@@ -94,3 +94,40 @@ def test_version_is_one_number():
 
     meta = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert meta["project"]["version"] == hexapod_pin.__version__
+
+
+def test_a_user_controller_needs_only_the_package_namespace():
+    """The extension points are exported: a controller, a sensor model and a motion written against
+    ``hexapod_pin`` alone run in the closed loop (a PD law about the reference through the internal model)."""
+    import numpy as np
+
+    import hexapod_pin as hp
+
+    class SoftHold(hp.Controller):
+        name = "soft hold"
+
+        def __init__(self, model: hp.InternalModel) -> None:
+            super().__init__(model, rate=500.0)
+            self.inner = hp.StabilizationTracking(model, hp.pd_gains(5.0), rate=500.0)
+
+        def update(self, m: hp.Measurement, ref: hp.Reference) -> np.ndarray:
+            return self.inner.update(m, ref)
+
+    seen = []
+
+    def sensors(m: hp.Measurement) -> hp.Measurement:
+        seen.append(m.t)
+        return m
+
+    design = hp.HexapodDesign.default()
+    plant = hp.Plant(design)
+    result = hp.simulate(
+        plant, SoftHold(hp.InternalModel(design)), duration=0.05, base=hp.FixedPose(np.zeros(6)), sensors=sensors
+    )
+    assert isinstance(result, hp.SimulationResult) and len(seen) == 26 and np.allclose(seen, result.t)  # 0 to 50 ms
+    assert np.max(np.abs(result.pose[:, :3] - design.home_pose[:3])) < 1e-6
+    sample = hp.FixedPose(design.home_pose).sample(np.array([0.0, 0.1]))
+    assert isinstance(sample, hp.MotionSample) and issubclass(hp.FixedPose, hp.Motion)
+    for name in ("ImuSensors", "PredictiveSensors", "PDGains", "WorkspaceReport", "SingularityReport",
+                 "LegKinematics", "LegInterferenceError"):  # fmt: skip
+        assert name in hp.__all__
