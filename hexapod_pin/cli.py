@@ -272,6 +272,7 @@ PASSTHROUGH = {
     "frequency-response": "hexapod_pin.frequency_response",
     "envelope": "hexapod_pin.sweeps.envelope",
     "robustness": "hexapod_pin.sweeps.robustness",
+    "design-search": "hexapod_pin.sweeps.design_search",
 }
 PASSTHROUGH_HELP = {
     "identify": "identify the payload from servo moments (a simulated run, or --record FILE.npz)",
@@ -279,6 +280,7 @@ PASSTHROUGH_HELP = {
     "frequency-response": "the transmissibility per DOF, controlled and clamped",
     "envelope": "the isolation envelope: amplitude against frequency per DOF, and what binds first",
     "robustness": "Monte Carlo robustness of studies 1 and 2 to payload, anchor and noise errors",
+    "design-search": "the design search: workspace, conditioning, isolation and servo moment; the Pareto front",
 }
 
 
