@@ -19,7 +19,9 @@ controller's own ideal feedforward (:class:`~hexapod_pin.control.IdealStabilizat
 Every limit is a *usage*, 1 on the limit (:class:`LimitUsage`): the stroke (the largest excursion from the home
 leg length over the room to the nearer end), the U-joint and spherical-joint angles over their limits, the scaled
 condition number over the design's maximum, the peak servo moment over the motor's peak torque, the RMS moment
-of the hottest motor over its continuous torque, and the peak motor speed over the rated speed. A point is
+of the hottest motor over its continuous torque, the peak motor speed over the rated speed, and the legs'
+clearance (to each other and to both plates, :mod:`hexapod_pin.interference`): the share of the clearance above
+``min_leg_clearance`` at the held pose that the motion takes, as for the stroke. A point is
 feasible while every usage is <= 1; the limit that binds first, at a frequency, is the one whose boundary
 (usage = 1) lies at the smallest amplitude. The same usages come from a simulated run (:func:`motion_usage`), so
 the screen and the closed loop (:mod:`hexapod_pin.sweeps.envelope`) are compared limit by limit.
@@ -35,6 +37,7 @@ import numpy as np
 from ._checks import LIMIT_TOLERANCE, as_array, as_count, as_positive, require_design
 from .design import HexapodDesign
 from .errors import InputError
+from .interference import leg_clearances
 from .kinematics import inverse_kinematics, scaled_jacobian
 from .model import HexapodModel
 from .reference_design import BASE_PLATE_RADIUS
@@ -44,7 +47,16 @@ from .singularity import PARALLEL_SINGULAR_COND
 ENVELOPE_DOFS = ("x", "y", "z", "alpha", "beta")
 _DOF_NAMES = ("x", "y", "z", "alpha", "beta", "gamma")
 #: The limits, in the order of :attr:`LimitUsage.usage`'s last axis.
-LIMITS = ("stroke", "u_joint", "spherical_joint", "condition", "moment_peak", "moment_rms", "motor_speed")
+LIMITS = (
+    "stroke",
+    "u_joint",
+    "spherical_joint",
+    "condition",
+    "moment_peak",
+    "moment_rms",
+    "motor_speed",
+    "leg_clearance",
+)
 #: What each limit compares, for tables and legends.
 LIMIT_LABELS = {
     "stroke": "stroke",
@@ -54,6 +66,7 @@ LIMIT_LABELS = {
     "moment_peak": "peak moment / motor peak",
     "moment_rms": "RMS moment / motor continuous",
     "motor_speed": "motor speed / rated",
+    "leg_clearance": "leg clearance used",
 }
 #: Default phases per period of the screen (a multiple of 4: the extremes of the displacement and of the velocity
 #: are sampled exactly; the peak of a smooth moment is underestimated by at most about (pi / 128)^2 / 2 = 0.03 %).
@@ -73,7 +86,9 @@ class LimitUsage:
             singularity of ``J_p``).
         moment_rms: the RMS servo moment of the hottest motor (the largest per-leg RMS), ``(...)`` [N m].
         motor_speed_peak: the largest motor speed ``|b_dot| / P``, ``(...)`` [rad/s].
-        usage: the fraction of each limit of :data:`LIMITS` used, ``(..., 7)``: 0 unused, 1 on the limit.
+        clearance_min: each leg's smallest clearance to the other legs and the plates over the motion, ``(..., 6)``
+            [m] (:func:`~hexapod_pin.interference.leg_clearances`).
+        usage: the fraction of each limit of :data:`LIMITS` used, ``(..., 8)``: 0 unused, 1 on the limit.
     """
 
     leg_length_min: np.ndarray
@@ -84,6 +99,7 @@ class LimitUsage:
     moment_peak: np.ndarray
     moment_rms: np.ndarray
     motor_speed_peak: np.ndarray
+    clearance_min: np.ndarray
     usage: np.ndarray
 
     @property
@@ -113,9 +129,14 @@ def limit_usage(
     moment_peak: np.ndarray,
     moment_rms: np.ndarray,
     motor_speed_peak: np.ndarray,
+    clearance_min: np.ndarray,
 ) -> LimitUsage:
     """The :class:`LimitUsage` of extreme values (shapes as its attributes; ``home_lengths (6,)`` [m], the legs at
-    the held pose): the one rule of the screen and of the simulated runs."""
+    the held pose): the one rule of the screen and of the simulated runs.
+
+    The leg clearance's usage is, like the stroke's, the share of the room left at the held pose that the motion
+    takes: per leg ``(c_home - c_min) / (c_home - min_leg_clearance)`` (0 where the clearance only grows), the
+    largest over the legs; 1 when a leg comes down to ``min_leg_clearance``."""
     d = design
     lo = np.asarray(leg_length_min, dtype=float)
     hi = np.asarray(leg_length_max, dtype=float)
@@ -123,6 +144,9 @@ def limit_usage(
     extend = np.maximum(hi - home_lengths, 0.0) / np.maximum(d.leg_length_max - home_lengths, tiny)
     retract = np.maximum(home_lengths - lo, 0.0) / np.maximum(home_lengths - d.leg_length_min, tiny)
     stroke = np.max(np.maximum(extend, retract), axis=-1)
+    c_min = np.asarray(clearance_min, dtype=float)
+    c_home = leg_clearances(d, held_pose(d)).clearance
+    clearance = np.max(np.maximum(c_home - c_min, 0.0) / np.maximum(c_home - d.min_leg_clearance, tiny), axis=-1)
     usage = np.stack(
         np.broadcast_arrays(
             stroke,
@@ -132,11 +156,12 @@ def limit_usage(
             np.asarray(moment_peak) / d.motor_torque_peak,
             np.asarray(moment_rms) / d.motor_torque_continuous,
             np.asarray(motor_speed_peak) / d.motor_speed_max,
+            clearance,
         ),
         axis=-1,
     )
     return LimitUsage(lo, hi, *(np.asarray(x, dtype=float) for x in (u_joint_max, spherical_joint_max,
-                      condition_max, moment_peak, moment_rms, motor_speed_peak)), usage)  # fmt: skip
+                      condition_max, moment_peak, moment_rms, motor_speed_peak)), c_min, usage)  # fmt: skip
 
 
 def held_pose(design: HexapodDesign) -> np.ndarray:
@@ -197,6 +222,7 @@ def motion_usage(
         design, home, kin.b.min(axis=0), kin.b.max(axis=0), np.max(np.abs(kin.u_joint_angles)),
         np.max(kin.spherical_joint_angles), np.max(_scaled_condition(design, kin.J_p)), np.max(np.abs(u)),
         np.max(np.sqrt(np.mean(u**2, axis=0))), np.max(np.abs(speed)) / design.pitch,
+        leg_clearances(design, p, z).clearance.min(axis=0),
     )  # fmt: skip
 
 
@@ -304,6 +330,7 @@ def screen_envelope(
     unit[:, k] = 1.0
     pose = np.broadcast_to(held_pose(design), base.shape)
     kin = inverse_kinematics(design, pose, base)
+    clear = leg_clearances(design, pose, base).clearance.reshape(na, n, 6)  # the legs' clearance, per phase
     # per (amplitude, phase): the moments' three parts, a s_ddot + b s_dot^2 + c, and the leg speeds per s_dot
     cond = _scaled_condition(design, kin.J_p)
     # cond(J_p) <= cond(J_p D) cond(D^-1), D the scaling: the dynamics' own singularity check passes where ok; beyond,
@@ -343,6 +370,7 @@ def screen_envelope(
         np.broadcast_to(np.max(np.abs(kin.u_joint_angles).reshape(na, -1), axis=1)[:, None], grid),
         np.broadcast_to(np.max(kin.spherical_joint_angles.reshape(na, -1), axis=1)[:, None], grid),
         np.broadcast_to(np.max(cond, axis=1)[:, None], grid), peak, rms, speed_per_w[:, None] * w[None, :],
+        np.broadcast_to(clear.min(axis=1)[:, None], grid + (6,)),
     )  # fmt: skip
     return EnvelopeScreen(_DOF_NAMES[k], disp, amp, f, limits)
 
@@ -356,12 +384,6 @@ def screen_all(
 ) -> dict[str, EnvelopeScreen]:
     """:func:`screen_envelope` of every DOF in ``dofs``, by name."""
     return {d: screen_envelope(design, d, displacement, frequency, **kw) for d in dofs}  # type: ignore[arg-type]
-
-
-# Leg interference (issue 13's "leg interference belongs in every workspace") is not screened yet: when
-# hexapod_pin.workspace reports the legs' clearance, add "interference" to LIMITS, its usage (required clearance
-# over the clearance left, the minimum over the motion) to limit_usage, and compute it from `kin` in
-# screen_envelope and motion_usage, next to the joint angles.
 
 
 __all__ = [

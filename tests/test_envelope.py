@@ -21,6 +21,7 @@ from hexapod_pin.envelope import (
     motion_usage,
     screen_envelope,
 )
+from hexapod_pin.interference import PinocchioClearance, leg_clearances
 from hexapod_pin.kinematics import inverse_kinematics
 from hexapod_pin.model import HexapodModel
 from hexapod_pin.reference_design import BASE_PLATE_RADIUS
@@ -30,6 +31,7 @@ from hexapod_pin.sweeps.engine import prepare
 from hexapod_pin.sweeps.envelope import main
 from hexapod_pin.sweeps.registry import CaseContext
 from hexapod_pin.trajectories import Sinusoid
+from hexapod_pin.workspace import workspace_margins
 
 
 def _context(design):
@@ -80,8 +82,10 @@ def test_limit_logic_on_hand_made_cases(design):
                   condition_max=0.4 * design.max_condition_number, moment_peak=0.6 * design.motor_torque_peak,
                   moment_rms=0.7 * design.motor_torque_continuous,
                   motor_speed_peak=0.8 * design.motor_speed_max)  # fmt: skip
+    c_home = leg_clearances(design, held_pose(design)).clearance
+    values["clearance_min"] = c_home - 0.3 * (c_home - design.min_leg_clearance) * np.linspace(0.5, 1.0, 6)
     u = limit_usage(design, home, np.full(6, design.leg_length_min), half, **values)
-    np.testing.assert_allclose(u.usage, [1.0, 0.25, 0.5, 0.4, 0.6, 0.7, 0.8], rtol=1e-12)
+    np.testing.assert_allclose(u.usage, [1.0, 0.25, 0.5, 0.4, 0.6, 0.7, 0.8, 0.3], rtol=1e-12)
     assert LIMITS[int(u.binding)] == "stroke" and bool(u.within) and float(u.margin) == pytest.approx(0.0, abs=1e-12)
     u = limit_usage(design, home, home, half, **{**values, "moment_rms": 1.5 * design.motor_torque_continuous})
     assert u.usage[0] == pytest.approx(0.5) and LIMITS[int(u.binding)] == "moment_rms"
@@ -90,13 +94,13 @@ def test_limit_logic_on_hand_made_cases(design):
     # boundaries: usage_k = (d / d_k)^p reaches 1 at d_k exactly (log-log interpolation of a power law)
     d = np.geomspace(1e-3, 0.1, 9)
     f = np.array([1.0, 2.0])
-    d_k = np.array([0.5, 0.02, 0.003, 0.5, 0.05, 0.0005, 0.07])  # stroke and condition never, moment_rms below
-    d_k = np.broadcast_to(d_k, (2, 7)).copy()
+    d_k = np.array([0.5, 0.02, 0.003, 0.5, 0.05, 0.0005, 0.07, 0.2])  # stroke, condition never, moment_rms below
+    d_k = np.broadcast_to(d_k, (2, 8)).copy()
     d_k[1, 1] = 0.0025  # at 2 Hz the U-joint binds first
     usage = (d[:, None, None] / d_k[None]) ** 2.0
     usage[..., 5] = 0.5  # moment_rms: never at 1 Hz...
     usage[:, 1, 5] = 2.0  # ...and beyond already at the smallest displacement at 2 Hz
-    lims = LimitUsage(*(np.zeros((9, 2, 6)),) * 2, *(np.zeros((9, 2)),) * 6, usage)
+    lims = LimitUsage(*(np.zeros((9, 2, 6)),) * 2, *(np.zeros((9, 2)),) * 6, np.zeros((9, 2, 6)), usage)
     s = EnvelopeScreen("x", d, d, f, lims)
     np.testing.assert_allclose(s.boundary("u_joint"), [0.02, 0.0025], rtol=1e-12)
     np.testing.assert_allclose(s.boundary("spherical_joint"), [0.003, 0.003], rtol=1e-12)
@@ -105,10 +109,36 @@ def test_limit_logic_on_hand_made_cases(design):
     cap, first = s.capability()
     assert cap[0] == pytest.approx(0.003) and LIMITS[first[0]] == "spherical_joint"
     assert cap[1] == 0.0 and LIMITS[first[1]] == "moment_rms"
-    unused = LimitUsage(*(np.zeros((9, 2, 6)),) * 2, *(np.zeros((9, 2)),) * 6, np.full((9, 2, 7), 0.1))
+    unused = LimitUsage(
+        *(np.zeros((9, 2, 6)),) * 2, *(np.zeros((9, 2)),) * 6, np.zeros((9, 2, 6)), np.full((9, 2, 8), 0.1)
+    )
     none = EnvelopeScreen("x", d, d, f, unused)
     cap, first = none.capability()
     assert cap.tolist() == [math.inf, math.inf] and first.tolist() == [-1, -1]
+
+
+def test_the_screen_reports_leg_interference(design):
+    """Thick legs (95 mm: 9 mm of clearance at home, 4 mm above the 5 mm limit) under a tilt about beta: the
+    screen's clearance is the minimum of Pinocchio's (coal) over the sampled motion, and its usage crosses 1
+    exactly where the workspace's leg-clearance limit is first violated on the motion."""
+    thick = design.replace(leg_diameter=0.095)
+    n, f = 16, 1.0
+    disp = np.geomspace(0.002, 0.12, 12)
+    screen = screen_envelope(thick, "beta", disp, [f], phases=n)
+    j = 5
+    amp = float(base_amplitude("beta", disp[j])[0])
+    theta = 2.0 * math.pi * np.arange(-n // 4, n // 4 + 1) / n
+    base = np.zeros((theta.size, 6))
+    base[:, 4] = amp * np.sin(theta)
+    held = np.broadcast_to(held_pose(thick), base.shape)
+    pin = PinocchioClearance(thick).clearances(held, base).clearance
+    np.testing.assert_allclose(screen.limits.clearance_min[j, 0], pin.min(axis=0), rtol=0, atol=1e-9)
+    usage = screen.limits.usage[:, 0, LIMITS.index("leg_clearance")]
+    assert usage.min() < 1.0 < usage.max()
+    for i, a in enumerate(base_amplitude("beta", disp)):
+        base[:, 4] = a * np.sin(theta)
+        clear = workspace_margins(thick, held, base).leg_clearance
+        assert (usage[i] <= 1.0) == bool(np.all(clear >= thick.min_leg_clearance)), i
 
 
 @pytest.fixture(scope="module")

@@ -251,8 +251,8 @@ def summary_markdown(s: Mapping[str, Any]) -> str:
         f"stopped at a limit, {s['feasible']} feasible; {len(s['front'])} on the Pareto front; "
         f"{len(s['dominating'])} dominate the reference (case 0).",
         "",
-        "| case | r_B [m] | r_P [m] | pair B [deg] | pair P [deg] | height [m] | lead [mm] | volume [dm^3] | mean 1/cond"
-        " | isolation [dB] | peak moment [N m] | / motor peak |",
+        "| case | r_B [m] | r_P [m] | pair B [deg] | pair P [deg] | height [m] | lead [mm] | volume [dm^3] "
+        "| mean 1/cond | isolation [dB] | peak moment [N m] | / motor peak |",
         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in [s["reference"], *s["dominating"]] if s["reference"] else []:

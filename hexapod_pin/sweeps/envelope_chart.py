@@ -25,6 +25,7 @@ LIMIT_COLOURS = {
     "moment_peak": "tab:red",
     "moment_rms": "tab:orange",
     "motor_speed": "black",
+    "leg_clearance": "tab:brown",
 }
 #: The paper's aim: 80 mm up to 5 Hz.
 PAPER_TARGET = (0.080, 5.0)

@@ -109,7 +109,7 @@ def _grid_axes(lo: np.ndarray, hi: np.ndarray, cell: float) -> tuple[np.ndarray,
     """Cell centres covering ``[lo, hi]`` per axis, the cells centred on the box (one more cell each side)."""
     out = []
     for a, b in zip(lo, hi, strict=True):
-        n = int(math.ceil((b - a) / cell)) + 2
+        n = math.ceil((b - a) / cell) + 2
         mid = 0.5 * (a + b)
         out.append(mid + cell * (np.arange(n) - 0.5 * (n - 1)))
     return tuple(out)
