@@ -118,27 +118,36 @@ def test_limit_logic_on_hand_made_cases(design):
 
 
 def test_the_screen_reports_leg_interference(design):
-    """Thick legs (95 mm: 9 mm of clearance at home, 4 mm above the 5 mm limit) under a tilt about beta: the
-    screen's clearance is the minimum of Pinocchio's (coal) over the sampled motion, and its usage crosses 1
-    exactly where the workspace's leg-clearance limit is first violated on the motion."""
-    thick = design.replace(leg_diameter=0.095)
+    """A layout whose legs of neighbouring pairs pass 47 mm apart mid-way, with 3 mm of clearance above its limit at
+    the held pose, under a base translation in y: the screen's clearance is the minimum of Pinocchio's (coal) over
+    the sampled motion, and its usage crosses 1 where the workspace's leg-clearance limit is first violated on the
+    motion. (With the reference layout the closest legs are the pairs at their shared platform anchors, which a
+    held platform keeps apart: the usage stays 0.)"""
+    from hexapod_pin.sweeps.params import apply_design
+
+    layout = {"anchors.base_radius": 0.546, "anchors.platform_radius": 0.320, "anchors.base_pair_angle": 0.473,
+              "anchors.platform_pair_angle": 0.613, "anchors.height": 0.658}  # fmt: skip
+    crossing = apply_design(design, layout)
+    c_home = float(leg_clearances(crossing, held_pose(crossing)).clearance.min())
+    assert c_home > 0.04
+    crossing = crossing.replace(min_leg_clearance=c_home - 0.003)
     n, f = 16, 1.0
-    disp = np.geomspace(0.002, 0.12, 12)
-    screen = screen_envelope(thick, "beta", disp, [f], phases=n)
-    j = 5
-    amp = float(base_amplitude("beta", disp[j])[0])
+    disp = np.geomspace(0.01, 0.12, 12)
+    screen = screen_envelope(crossing, "y", disp, [f], phases=n)
     theta = 2.0 * math.pi * np.arange(-n // 4, n // 4 + 1) / n
     base = np.zeros((theta.size, 6))
-    base[:, 4] = amp * np.sin(theta)
-    held = np.broadcast_to(held_pose(thick), base.shape)
-    pin = PinocchioClearance(thick).clearances(held, base).clearance
-    np.testing.assert_allclose(screen.limits.clearance_min[j, 0], pin.min(axis=0), rtol=0, atol=1e-9)
+    held = np.broadcast_to(held_pose(crossing), base.shape)
+    base[:, 1] = disp[-1] * np.sin(theta)
+    pin = PinocchioClearance(crossing).clearances(held, base).clearance
+    np.testing.assert_allclose(screen.limits.clearance_min[-1, 0], pin.min(axis=0), rtol=0, atol=1e-9)
     usage = screen.limits.usage[:, 0, LIMITS.index("leg_clearance")]
     assert usage.min() < 1.0 < usage.max()
-    for i, a in enumerate(base_amplitude("beta", disp)):
-        base[:, 4] = a * np.sin(theta)
-        clear = workspace_margins(thick, held, base).leg_clearance
-        assert (usage[i] <= 1.0) == bool(np.all(clear >= thick.min_leg_clearance)), i
+    for i, a in enumerate(disp):
+        base[:, 1] = a * np.sin(theta)
+        clear = workspace_margins(crossing, held, base).leg_clearance
+        assert (usage[i] <= 1.0) == bool(np.all(clear >= crossing.min_leg_clearance)), i
+    ref = screen_envelope(design, "y", disp, [f], phases=n).limits.usage[..., LIMITS.index("leg_clearance")]
+    assert np.all(ref < 1e-12)
 
 
 @pytest.fixture(scope="module")
