@@ -68,6 +68,10 @@ LIMIT_LABELS = {
     "motor_speed": "motor speed / rated",
     "leg_clearance": "leg clearance used",
 }
+#: A leg's clearance that falls by less than this [m] over a motion is unchanged (0 used): the clearances'
+#: round-off (the same closest points computed at other poses differ by about 1e-16 m; the kernels' searches end at
+#: 3e-13 of a leg) is far below it, any clearance that matters far above.
+CLEARANCE_ROUNDOFF = 1e-9
 #: Default phases per period of the screen (a multiple of 4: the extremes of the displacement and of the velocity
 #: are sampled exactly; the peak of a smooth moment is underestimated by at most about (pi / 128)^2 / 2 = 0.03 %).
 PHASES = 128
@@ -136,7 +140,8 @@ def limit_usage(
 
     The leg clearance's usage is, like the stroke's, the share of the room left at the held pose that the motion
     takes: per leg ``(c_home - c_min) / (c_home - min_leg_clearance)`` (0 where the clearance only grows), the
-    largest over the legs; 1 when a leg comes down to ``min_leg_clearance``."""
+    largest over the legs; 1 when a leg comes down to ``min_leg_clearance``; a fall below
+    :data:`CLEARANCE_ROUNDOFF` counts as none."""
     d = design
     lo = np.asarray(leg_length_min, dtype=float)
     hi = np.asarray(leg_length_max, dtype=float)
@@ -146,7 +151,9 @@ def limit_usage(
     stroke = np.max(np.maximum(extend, retract), axis=-1)
     c_min = np.asarray(clearance_min, dtype=float)
     c_home = leg_clearances(d, held_pose(d)).clearance
-    clearance = np.max(np.maximum(c_home - c_min, 0.0) / np.maximum(c_home - d.min_leg_clearance, tiny), axis=-1)
+    drop = c_home - c_min
+    drop = np.where(drop > CLEARANCE_ROUNDOFF, drop, 0.0)  # the same clearance, computed at another pose: unused
+    clearance = np.max(drop / np.maximum(c_home - d.min_leg_clearance, tiny), axis=-1)
     usage = np.stack(
         np.broadcast_arrays(
             stroke,

@@ -72,7 +72,9 @@ def test_screen_equals_the_ideal_feedforward_on_the_sampled_motion(design, dof, 
     held_n = np.broadcast_to(held, (n, 6))
     ref = motion_usage(design, held_n, np.zeros((n, 6)), bs.pose, bs.twist, u)
     np.testing.assert_allclose(screen.usage[0, 0], ref.usage, rtol=1e-9)
-    assert 0.0 < screen.usage[0, 0].min() and screen.usage[0, 0].max() < 1.0
+    clear = LIMITS.index("leg_clearance")  # the closest legs meet at platform anchors the held platform keeps apart
+    assert 0.0 < np.delete(screen.usage[0, 0], clear).min() and screen.usage[0, 0].max() < 1.0
+    assert screen.usage[0, 0, clear] == 0.0
 
 
 def test_limit_logic_on_hand_made_cases(design):
@@ -147,7 +149,7 @@ def test_the_screen_reports_leg_interference(design):
         clear = workspace_margins(crossing, held, base).leg_clearance
         assert (usage[i] <= 1.0) == bool(np.all(clear >= crossing.min_leg_clearance)), i
     ref = screen_envelope(design, "y", disp, [f], phases=n).limits.usage[..., LIMITS.index("leg_clearance")]
-    assert np.all(ref < 1e-12)
+    assert np.all(ref == 0.0)
 
 
 @pytest.fixture(scope="module")
