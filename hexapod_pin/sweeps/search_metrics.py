@@ -26,8 +26,8 @@ from .._checks import LIMIT_TOLERANCE
 from ..design import HexapodDesign
 from ..errors import InputError
 
-#: The grid's default cell edge [m]: the reference workspace's volume within 1 % of the 2.5 mm grid's
-#: (``tests/test_design_search.py``, ``docs/sweeps.md``).
+#: The grid's default cell edge [m]: the reference workspace's volume within 0.04 % of the 5 mm grid's
+#: (``docs/sweeps.md``; ``tests/test_design_search.py`` holds the 20 mm grid within 1 % of this one).
 DEFAULT_CELL = 0.01
 #: Largest grid of one design [cells]: a box this large means a cell far too small for the design.
 MAX_CELLS = 4_000_000
