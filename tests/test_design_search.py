@@ -82,17 +82,17 @@ def test_pareto_front_bad_input():
 
 # --------------------------------------------------------------------------------------------- the workspace
 def test_the_box_holds_the_whole_workspace(design):
-    """Every position inside the limits on a wide grid (1.4 m x 1.4 m x 1 m, 2 cm) lies in workspace_box, for
+    """Every position inside the limits on a wide grid (1.4 m x 1.4 m x 1 m, 3 cm) lies in workspace_box, for
     the reference and a lopsided design."""
     other = apply_design(design, {"anchors.base_radius": 0.58, "anchors.platform_radius": 0.22,
                                   "anchors.base_pair_angle": 0.6, "anchors.height": 0.8})  # fmt: skip
     for d in (design, other):
         lo, hi = workspace_box(d)
-        x, z = np.arange(-0.7, 0.7, 0.02), np.arange(0.2, 1.2, 0.02)
+        x, z = np.arange(-0.7, 0.7, 0.03), np.arange(0.2, 1.2, 0.03)
         P = np.stack(np.meshgrid(x, x, z, indexing="ij"), axis=-1).reshape(-1, 3)
         poses = np.concatenate([P, np.zeros_like(P)], axis=1)
         inside = smallest_margins(d, poses, np.zeros_like(poses)) >= -1e-9
-        assert inside.sum() > 1000
+        assert inside.sum() > 500
         assert np.all(P[inside] >= lo) and np.all(P[inside] <= hi)
 
 

@@ -98,12 +98,11 @@ def _check(params: Mapping[str, Any]) -> None:
 def design_search(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     """The design search's metrics of one design (see the module docstring)."""
     from ..kinematics import scaled_jacobian
-    from ..workspace import check_pose, workspace_margins
+    from ..workspace import check_pose
 
     design = context.design
     home = design.home_pose
-    check_pose(design, home)  # legs interfering at home: the case fails with the workspace's error
-    rep = workspace_margins(design, home)
+    rep = check_pose(design, home)  # legs interfering at home: the case fails with the workspace's error
     ws = grid_workspace(design, params.get("search.cell", DEFAULT_CELL))
     out: dict[str, Any] = {
         "workspace_volume_m3": ws.volume,

@@ -155,9 +155,11 @@ def grid_workspace(design: HexapodDesign, cell: float = DEFAULT_CELL) -> GridWor
         region = labels == lab
     # Conditioning over the region, and what bounds it: the limiting constraint of the cells just outside
     idx = np.nonzero(region.reshape(-1))[0]
-    _, J = leg_lengths_and_jacobian(design, poses[idx])
-    sv = np.linalg.svd(scaled_jacobian(design, J), compute_uv=False)
-    inv_cond = sv[:, -1] / sv[:, 0]
+    inv_cond = np.empty(0)
+    if idx.size:
+        _, J = leg_lengths_and_jacobian(design, poses[idx])
+        sv = np.linalg.svd(scaled_jacobian(design, J), compute_uv=False)
+        inv_cond = sv[:, -1] / sv[:, 0]
     shell = (ndimage.binary_dilation(region) & ~inside).reshape(-1)
     share = np.zeros(len(LIMITS))
     if shell.any():
