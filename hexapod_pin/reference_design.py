@@ -65,9 +65,11 @@ PLATFORM_PLATE_RADIUS = 0.35
 _SPINDLE_MASS = 3.0
 _SPINDLE_RADIUS = 0.0145
 _SPINDLE_LENGTH = 0.50
-_ROTOR_INERTIA = 1.7e-4
+#: The motor's rotor inertia [kg m^2] (3-stack servo motor, 88 mm flange class).
+ROTOR_INERTIA = 1.7e-4
 _COUPLING_INERTIA = 0.2e-4
-_RATED_SPEED = 3000.0 * 2.0 * math.pi / 60.0  # 3000 rpm, the rated speed of this motor class [rad/s]
+#: The motor's rated speed [rad/s].
+RATED_SPEED = 3000.0 * 2.0 * math.pi / 60.0  # 3000 rpm
 
 
 def reference_parameters() -> dict[str, Any]:
@@ -77,7 +79,7 @@ def reference_parameters() -> dict[str, Any]:
     and depends only on :mod:`hexapod_pin.bodies`. Lengths [m], angles [rad], moments [N m], speed [rad/s].
     """
     spindle_inertia = cylinder_inertia(_SPINDLE_MASS, _SPINDLE_RADIUS, _SPINDLE_LENGTH)
-    spindle_inertia[2, 2] += _ROTOR_INERTIA + _COUPLING_INERTIA
+    spindle_inertia[2, 2] += ROTOR_INERTIA + _COUPLING_INERTIA
     return dict(
         base_radius=0.50,
         platform_radius=0.30,
@@ -98,7 +100,7 @@ def reference_parameters() -> dict[str, Any]:
         payload=RigidBody(25.0, np.array([0.03, -0.02, 0.20]), box_inertia(25.0, (0.30, 0.30, 0.40))),
         motor_torque_continuous=3.2,
         motor_torque_peak=12.0,
-        motor_speed_max=_RATED_SPEED,
+        motor_speed_max=RATED_SPEED,
         max_condition_number=10.0,
         name="reference",
     )

@@ -212,7 +212,9 @@ def test_fk_all_negative_leg_is_one_line(capsys):
     _one_error_line(capsys, "leg 5")
 
 
-@pytest.mark.parametrize("name", ["identify", "estimate", "frequency-response", "envelope", "robustness"])
+@pytest.mark.parametrize(
+    "name", ["identify", "estimate", "frequency-response", "envelope", "robustness", "design-search"]
+)
 def test_the_commands_of_their_own_run_under_hexapod_pin(name, capsys, tmp_path):
     """``hexapod-pin NAME ...`` is ``python -m MODULE ...``: the same help, the same one-line usage error."""
     from hexapod_pin.cli import PASSTHROUGH

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from hexapod_pin import HexapodDesign, InputError
+from hexapod_pin.collision import PinocchioClearance
 from hexapod_pin.control import IdealStabilization, InternalModel, Measurement, Reference
 from hexapod_pin.envelope import (
     LIMITS,
@@ -21,7 +22,7 @@ from hexapod_pin.envelope import (
     motion_usage,
     screen_envelope,
 )
-from hexapod_pin.interference import PinocchioClearance, leg_clearances
+from hexapod_pin.interference import leg_clearances
 from hexapod_pin.kinematics import inverse_kinematics
 from hexapod_pin.model import HexapodModel
 from hexapod_pin.reference_design import BASE_PLATE_RADIUS

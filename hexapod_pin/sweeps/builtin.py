@@ -408,6 +408,3 @@ def kinematics(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any
         "spherical_joint_margin_min_rad": float(np.min(w.spherical_joint_margin)),
         "leg_lengths_m": np.asarray(w.b, dtype=float),
     }
-
-
-from . import design_search as _design_search  # noqa: E402, F401  (registers the study "design_search")

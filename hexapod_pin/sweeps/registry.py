@@ -72,7 +72,11 @@ def register_study(
 
 #: The modules that register the built-in studies, imported by name when the registry is first read: they sit
 #: above the engine (they run closed loops), so the registry names them instead of importing them.
-BUILTIN_STUDY_MODULES = ("hexapod_pin.sweeps.builtin", "hexapod_pin.sweeps.robustness")
+BUILTIN_STUDY_MODULES = (
+    "hexapod_pin.sweeps.builtin",
+    "hexapod_pin.sweeps.robustness",
+    "hexapod_pin.sweeps.design_search",
+)
 
 
 def studies() -> dict[str, Study]:

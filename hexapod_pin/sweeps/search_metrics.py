@@ -187,19 +187,19 @@ def paired_drive(lead: float, reference: HexapodDesign | None = None) -> dict[st
     Raises:
         InputError: ``lead`` outside ``(0, 0.1]`` m/rev.
     """
-    from ..reference_design import _RATED_SPEED, _ROTOR_INERTIA
+    from ..reference_design import RATED_SPEED, ROTOR_INERTIA
 
     if isinstance(lead, bool) or not isinstance(lead, (int, float)) or not 0.0 < lead <= 0.1:
         raise InputError(f"lead: expected a ball-screw lead in (0, 0.1] m/rev, got {lead!r:.60}")
     ref = reference if reference is not None else HexapodDesign.default()
     k = lead / REFERENCE_LEAD
-    screw_and_coupling = ref.spindle_inertia - _ROTOR_INERTIA
+    screw_and_coupling = ref.spindle_inertia - ROTOR_INERTIA
     return {
         "design.screw_lead": float(lead),
         "design.motor_torque_continuous": ref.motor_torque_continuous * k,
         "design.motor_torque_peak": ref.motor_torque_peak * k,
-        "design.motor_speed_max": min(_RATED_SPEED / k, MAX_RATED_SPEED),
-        "design.spindle.inertia[2][2]": screw_and_coupling + _ROTOR_INERTIA * k,
+        "design.motor_speed_max": min(RATED_SPEED / k, MAX_RATED_SPEED),
+        "design.spindle.inertia[2][2]": screw_and_coupling + ROTOR_INERTIA * k,
     }
 
 
