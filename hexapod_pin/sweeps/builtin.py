@@ -127,9 +127,19 @@ def closed_loop_run(study: str, params: Mapping[str, Any], context: CaseContext,
     :func:`hexapod_pin.studies.run_study` itself, with the plant and the controller's internal model built once per
     design and process (:meth:`CaseContext.cached`) and, for a sinusoidal excitation, its base motion.
     """
+    from ..studies import run_study
+
+    config, plant, internal, base = _case_setup(study, params, context, default_kind)
+    design = context.design
+    result, metrics = run_study(config, design, base=base, plant=plant, internal=internal)
+    return result, config, metrics
+
+
+def _case_setup(study: str, params: Mapping[str, Any], context: CaseContext, default_kind: str):
+    """``(config, plant, internal, base)`` of :func:`closed_loop_run`'s case (``base`` ``None``: the noise)."""
     from ..reference_design import BASE_PLATE_RADIUS
     from ..simulation import Plant
-    from ..studies import run_study, study_internal_model
+    from ..studies import study_internal_model
     from ..trajectories import Sinusoid, tilt_for_border_displacement
 
     config = study_config(study, params, context.seed, default_kind)
@@ -139,7 +149,7 @@ def closed_loop_run(study: str, params: Mapping[str, Any], context: CaseContext,
     internal = context.cached(
         ("internal", config.model, config.payload_mass_error), lambda: study_internal_model(design, config)
     )
-    base = None  # the studies' base noise
+    base = None
     if params.get("excitation.kind", default_kind) == "sinusoid":
         dof = params.get("excitation.dof", 3)
         default_amp = config.border_displacement
@@ -149,8 +159,63 @@ def closed_loop_run(study: str, params: Mapping[str, Any], context: CaseContext,
         base = Sinusoid(
             np.zeros(6), dof, amp, params.get("excitation.frequency", 1.0), params.get("excitation.phase", 0.0)
         )
-    result, metrics = run_study(config, design, base=base, plant=plant, internal=internal)
-    return result, config, metrics
+    return config, plant, internal, base
+
+
+def closed_loop_key(study: str, params: Mapping[str, Any], context: CaseContext, default_kind: str = "noise"):
+    """The lockstep batch a case of study 1 or 2 may join (:func:`hexapod_pin.batch_studies.batch_key`, with the
+    design's hash); ``None`` when its settings are refused (it then runs alone and stores its error)."""
+    from ..batch_studies import batch_key
+
+    try:
+        config = study_config(study, params, context.seed, default_kind)
+    except (TypeError, ValueError):
+        return None
+    return (context.design_hash, repr(batch_key(config)))
+
+
+def closed_loop_batch(study: str, cases: list, default_kind: str = "noise") -> list:
+    """:func:`closed_loop_run` of many cases of one :func:`closed_loop_key` in one lockstep batch
+    (:func:`hexapod_pin.batch_studies.run_study_batch`): per case ``(result, config, metrics)``, equal to
+    :func:`closed_loop_run`'s, or the exception it raises."""
+    from ..batch_studies import run_study_batch
+
+    setups = [_case_setup(study, params, context, default_kind) for params, context in cases]
+    _, plant, internal, _ = setups[0]
+    runs = run_study_batch([s[0] for s in setups], cases[0][1].design, [s[3] for s in setups], plant=plant,
+                           internal=internal, errors="return")  # fmt: skip
+    return [r if isinstance(r, Exception) else (r[0], s[0], r[1]) for s, r in zip(setups, runs, strict=True)]
+
+
+def _metrics_batch(study: str, default_kind: str, cases: list) -> list:
+    return [r if isinstance(r, Exception) else run_metrics(*r) for r in closed_loop_batch(study, cases, default_kind)]
+
+
+def isolation_batch(cases: list) -> list:
+    """:func:`isolation` of many cases in one lockstep batch (the study's ``batch`` hook)."""
+    return _metrics_batch("isolation", "noise", cases)
+
+
+def tracking_batch(cases: list) -> list:
+    """:func:`tracking` of many cases in one lockstep batch."""
+    return _metrics_batch("tracking", "noise", cases)
+
+
+def sinusoid_batch(cases: list) -> list:
+    """:func:`sinusoid` of many cases in one lockstep batch."""
+    return _metrics_batch("isolation", "sinusoid", cases)
+
+
+def isolation_key(params: Mapping[str, Any], context: CaseContext):
+    return closed_loop_key("isolation", params, context, "noise")
+
+
+def tracking_key(params: Mapping[str, Any], context: CaseContext):
+    return closed_loop_key("tracking", params, context, "noise")
+
+
+def sinusoid_key(params: Mapping[str, Any], context: CaseContext):
+    return closed_loop_key("isolation", params, context, "sinusoid")
 
 
 def run_metrics(result, config: StudyConfig, metrics: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -196,6 +261,8 @@ def run_metrics(result, config: StudyConfig, metrics: Mapping[str, Any] | None =
     parameters=RUN_PARAMETERS,
     check=_check_run("noise"),
     description="study 1: stabilisation under base noise (or a sinusoid); isolation per DOF [dB]",
+    batch=isolation_batch,
+    batch_key=isolation_key,
 )
 def isolation(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     """Study 1 (stabilisation) for one case."""
@@ -209,6 +276,8 @@ def isolation(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]
     parameters=RUN_PARAMETERS,
     check=_check_run("noise"),
     description="study 2: the 120 mm circle under base noise; path, vertical and rotation deviations",
+    batch=tracking_batch,
+    batch_key=tracking_key,
 )
 def tracking(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     """Study 2 (tracking) for one case."""
@@ -222,6 +291,8 @@ def tracking(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     parameters=RUN_PARAMETERS,
     check=_check_run("sinusoid"),
     description="study 1 under a one-DOF sinusoidal base motion (excitation.dof, amplitude, frequency)",
+    batch=sinusoid_batch,
+    batch_key=sinusoid_key,
 )
 def sinusoid(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     """Study 1 under a sinusoidal base motion for one case (default: about alpha at 1 Hz, 42 mm at the border)."""

@@ -4,6 +4,11 @@ The client builds every case's design (its hash goes into the store), submits th
 each result into the store as it completes. A case that raises is stored with its error; a killed worker's cases
 are rescheduled by Dask on the others; an interrupted client loses nothing already written, and the rerun
 computes only the missing cases.
+
+On a cluster, the cases of a study with a batch hook (the closed-loop studies) that share a design and settings
+run in lockstep batches, one task each (:func:`batches`, :func:`run_batch`,
+:mod:`hexapod_pin.batch_simulation`): the stored numbers are the one-at-a-time run's, to every digit; a batch's
+cases are stored together when it completes; a case that fails in a batch is stored with its own error.
 """
 
 from __future__ import annotations
@@ -80,6 +85,40 @@ def _deferred_interrupt():
         raise KeyboardInterrupt
 
 
+def _outputs(result: Any, metrics: tuple[str, ...], arrays: Mapping) -> dict[str, Any]:
+    """A study's returned mapping checked against its declared metrics and arrays (``TypeError`` naming it)."""
+    if not isinstance(result, Mapping):
+        raise TypeError(f"the study returned {type(result).__name__}, expected a mapping of metric -> value")
+    outputs: dict[str, Any] = {}
+    for k, v in result.items():
+        if k in metrics:
+            if isinstance(v, (str, bytes)) or np.ndim(v) != 0:
+                raise TypeError(f"metric {k!r}: expected a real scalar, got {v!r}")
+            outputs[k] = float(v)
+        elif k in arrays:
+            a = np.asarray(v, dtype=float)
+            if a.shape != tuple(arrays[k][1]):
+                raise TypeError(f"array {k!r}: expected shape {tuple(arrays[k][1])}, got {a.shape}")
+            outputs[k] = a
+        else:
+            raise TypeError(f"the study returned an undeclared output {k!r}")
+    return outputs
+
+
+def _record(index: int, result: Any, metrics, arrays, dhash: str, wall: float) -> dict[str, Any]:
+    """The stored record of one case from what its study returned, or the exception it raised."""
+    outputs: dict[str, Any] = {}
+    error = ""
+    try:
+        if isinstance(result, BaseException):
+            raise result
+        outputs = _outputs(result, metrics, arrays)
+    except Exception as e:  # a failing case is stored with its error; the sweep goes on
+        outputs, error = {}, _one_line(e)
+    return {"index": index, "outputs": outputs, "error": error, "design_hash": dhash, "worker": worker_id(),
+            "wall_time_s": wall}  # fmt: skip
+
+
 def run_case(
     function: Callable,
     metrics: tuple[str, ...],
@@ -94,34 +133,56 @@ def run_case(
     the record's ``error`` (one line), with the outputs it has. Returns ``{"index", "outputs", "error",
     "design_hash", "worker", "wall_time_s"}``."""
     t0 = time.perf_counter()
-    outputs: dict[str, Any] = {}
-    error = ""
     try:
-        result = function(params, CaseContext(index, seed, design, dhash))
-        if not isinstance(result, Mapping):
-            raise TypeError(f"the study returned {type(result).__name__}, expected a mapping of metric -> value")
-        for k, v in result.items():
-            if k in metrics:
-                if isinstance(v, (str, bytes)) or np.ndim(v) != 0:
-                    raise TypeError(f"metric {k!r}: expected a real scalar, got {v!r}")
-                outputs[k] = float(v)
-            elif k in arrays:
-                a = np.asarray(v, dtype=float)
-                if a.shape != tuple(arrays[k][1]):
-                    raise TypeError(f"array {k!r}: expected shape {tuple(arrays[k][1])}, got {a.shape}")
-                outputs[k] = a
-            else:
-                raise TypeError(f"the study returned an undeclared output {k!r}")
-    except Exception as e:  # a failing case is stored with its error; the sweep goes on
-        outputs, error = {}, _one_line(e)
-    return {
-        "index": index,
-        "outputs": outputs,
-        "error": error,
-        "design_hash": dhash,
-        "worker": worker_id(),
-        "wall_time_s": time.perf_counter() - t0,
-    }
+        result: Any = function(params, CaseContext(index, seed, design, dhash))
+    except Exception as e:  # stored with its error
+        result = e
+    return _record(index, result, metrics, arrays, dhash, time.perf_counter() - t0)
+
+
+def run_batch(
+    function: Callable,
+    metrics: tuple[str, ...],
+    arrays: Mapping[str, tuple[tuple[str, ...], tuple[int, ...]]],
+    batch: Callable[[list], list],
+    cases: list[tuple[int, Mapping[str, Any], Any, str, int]],
+) -> list[dict[str, Any]]:
+    """Run cases of one batch key in one lockstep call of the study's ``batch`` (on a worker or in process): one
+    record per case, as :func:`run_case`'s (each case's error its own; ``wall_time_s`` the batch's wall time
+    shared equally). If the batch call itself fails, every case is run alone with :func:`run_case`."""
+    t0 = time.perf_counter()
+    try:
+        results = batch([(own, CaseContext(i, seed, design, dh)) for i, own, design, dh, seed in cases])
+        if not isinstance(results, list) or len(results) != len(cases):
+            raise TypeError("the batch returned another number of results than cases")
+    except Exception:  # the batch as a whole failed: each case alone (its own result or error)
+        return [run_case(function, metrics, arrays, *c) for c in cases]
+    wall = (time.perf_counter() - t0) / len(cases)
+    return [_record(c[0], r, metrics, arrays, c[3], wall) for c, r in zip(cases, results, strict=True)]
+
+
+#: Largest lockstep batch the engine forms (cases of one batch key on one worker); the gain of a longer batch is
+#: small (docs/benchmarks.md, "Throughput and scale").
+MAX_BATCH_CASES = 8
+
+
+def batches(study, todo: list, n_workers: int, batch_size: int | None = None) -> list[list]:
+    """``todo``'s cases grouped for the workers: lists of cases of one batch key (the study's ``batch_key``), at
+    most ``batch_size`` each (default: :data:`MAX_BATCH_CASES`, and no more than half of a group's cases per
+    worker, so that every worker gets several tasks); a study without a batch hook gets one case per list."""
+    if study.batch is None or batch_size == 1:
+        return [[t] for t in todo]
+    groups: dict[Any, list] = {}
+    alone = []
+    for t in todo:
+        i, own, design, dh, seed = t
+        key = None if design is None else study.batch_key(own, CaseContext(i, seed, design, dh))
+        (alone.append([t]) if key is None else groups.setdefault(key, []).append(t))
+    out = []
+    for cases in groups.values():
+        size = batch_size or max(1, min(MAX_BATCH_CASES, len(cases) // (2 * max(1, n_workers))))
+        out += [cases[j : j + size] for j in range(0, len(cases), size)]
+    return sorted(out + alone, key=lambda b: b[0][0])
 
 
 def prepare(spec: SweepSpec):
@@ -177,6 +238,7 @@ def run_sweep(
     retry_failed: bool = False,
     limit: int | None = None,
     on_case: Callable[[dict], None] | None = None,
+    batch_size: int | None = None,
 ) -> SweepSummary:
     """Run ``spec`` into the Zarr store ``store``, computing only the cases not done yet.
 
@@ -191,6 +253,9 @@ def run_sweep(
         retry_failed: compute again the cases stored with an error.
         limit: stop after this many cases computed by this run (the rest stays missing).
         on_case: called with each case's record once it is stored (``index``, ``outputs``, ``error``...).
+        batch_size: on a cluster, cases of a study with a batch hook that share a design and settings run in
+            lockstep batches of at most this many (:func:`batches`; default automatic, ``1``: one at a time).
+            A batch's cases are stored together when it completes. Serial runs compute one case at a time.
 
     Returns the :class:`SweepSummary`. A ``KeyboardInterrupt`` is re-raised once the store is consistent.
     """
@@ -238,7 +303,7 @@ def run_sweep(
             if serial:
                 _run_serial(fn, todo, store_records)
             elif todo:
-                _run_dask(fn, todo, store_records, spec, run, scheduler, workers, client)
+                _run_dask(fn, todo, store_records, spec, run, scheduler, workers, client, study, batch_size)
         except KeyboardInterrupt:
             interrupted = True
             raise
@@ -285,7 +350,8 @@ def _run_serial(fn, todo, store_records) -> None:
             store_records(pending)
 
 
-def _run_dask(fn, todo, store_records, spec: SweepSpec, run: int, scheduler, workers, client) -> None:
+def _run_dask(fn, todo, store_records, spec: SweepSpec, run: int, scheduler, workers, client, study,
+              batch_size) -> None:  # fmt: skip
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -307,21 +373,28 @@ def _run_dask(fn, todo, store_records, spec: SweepSpec, run: int, scheduler, wor
     futures = []
     try:
         prefix = f"hexapod-sweep-{spec.hash[:12]}-r{run}"
-        futures = [
-            client.submit(run_case, *fn, i, own, design, dh, seed, key=f"{prefix}-{i}", pure=False)
-            for i, own, design, dh, seed in todo
-        ]
-        index_of = {f.key: t[0] for f, t in zip(futures, todo, strict=True)}
-        for batch in as_completed(futures).batches():  # what completed since the last write, written together
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+        futures = []
+        groups = batches(study, todo, n_workers, batch_size)
+        for group in groups:
+            if len(group) == 1:
+                i, own, design, dh, seed = group[0]
+                futures.append(client.submit(run_case, *fn, i, own, design, dh, seed, key=f"{prefix}-{i}", pure=False))
+            else:  # one lockstep batch: one task, its cases' records written together when it completes
+                key = f"{prefix}-b{group[0][0]}"
+                futures.append(client.submit(run_batch, *fn, study.batch, group, key=key, pure=False))
+        index_of = {f.key: [t[0] for t in g] for f, g in zip(futures, groups, strict=True)}
+        for done in as_completed(futures).batches():  # what completed since the last write, written together
             recs = []
-            for fut in batch:
+            for fut in done:
                 try:
-                    recs.append(fut.result())
+                    res = fut.result()
+                    recs += res if isinstance(res, list) else [res]
                 except Exception as e:  # the task itself failed (e.g. it killed its workers: KilledWorker)
-                    recs.append({"index": index_of[fut.key], "outputs": {}, "error": _one_line(e), "design_hash": "",
-                                 "worker": "", "wall_time_s": float("nan")})  # fmt: skip
+                    recs += [{"index": i, "outputs": {}, "error": _one_line(e), "design_hash": "", "worker": "",
+                              "wall_time_s": float("nan")} for i in index_of[fut.key]]  # fmt: skip
             store_records(recs)
-            for fut in batch:
+            for fut in done:
                 fut.release()
     finally:
         for f in futures:

@@ -36,6 +36,11 @@ class Study:
         check: optional ``check(params) -> None`` run on the client for every case before anything is computed;
             it raises :class:`SweepSpecError` for an inconsistent combination.
         description: one line.
+        batch: optional ``batch([(params, context), ...]) -> [mapping or exception, ...]``: the same study for many
+            cases at once (module-level), each entry equal to ``function(params, context)`` or the exception it
+            raises; the engine gives it only cases of one :attr:`batch_key`.
+        batch_key: optional ``batch_key(params, context) -> hashable or None``: cases with equal keys may run in
+            one :attr:`batch` call (``None``: run alone). Computed on the client, so it must be cheap.
     """
 
     name: str
@@ -45,6 +50,8 @@ class Study:
     parameters: Mapping[str, Param] = field(default_factory=dict)
     check: Callable[[Mapping[str, Any]], None] | None = None
     description: str = ""
+    batch: Callable[[list], list] | None = None
+    batch_key: Callable[[Mapping[str, Any], CaseContext], Any] | None = None
 
 
 _REGISTRY: dict[str, Study] = {}
@@ -58,12 +65,24 @@ def register_study(
     parameters: Mapping[str, Param] | None = None,
     check: Callable[[Mapping[str, Any]], None] | None = None,
     description: str = "",
+    batch: Callable[[list], list] | None = None,
+    batch_key: Callable[[Mapping[str, Any], CaseContext], Any] | None = None,
 ) -> Callable[[StudyFunction], StudyFunction]:
     """Decorator registering ``function`` as the study ``name`` (see :class:`Study`); returns it unchanged."""
+    if (batch is None) != (batch_key is None):
+        raise SweepSpecError(f"study {name!r}: batch and batch_key go together")
 
     def deco(function: StudyFunction) -> StudyFunction:
         _REGISTRY[name] = Study(
-            name, function, tuple(metrics), dict(arrays or {}), dict(parameters or {}), check, description
+            name,
+            function,
+            tuple(metrics),
+            dict(arrays or {}),
+            dict(parameters or {}),
+            check,
+            description,
+            batch,
+            batch_key,
         )
         return function
 
