@@ -1,0 +1,174 @@
+"""Throughput: simulated seconds per wall second per core at 1 kHz with RK4 (study 1 under control).
+
+Side by side in one run, medians of interleaved rounds:
+
+1. In one process (one core): the one-case-at-a-time loop (:func:`hexapod_pin.studies.run_study` per case) against
+   the lockstep batch (:func:`hexapod_pin.batch_studies.run_study_batch`) on the same ``--batch`` cases (other
+   noise seeds, one design and settings).
+2. Sweeps (:func:`hexapod_pin.sweeps.run_sweep`) on a local Dask cluster of 1 and of 2 worker processes with one
+   thread each: the engine's lockstep batches and one case per task (``batch_size=1``); the scaling 2 : 1.
+
+Run ``python benchmarks/bench_throughput.py [--duration 1] [--batch 8] [--cases 32] [--repeats 3]``;
+``--quick`` is a smoke run (figures meaningless). Writes ``throughput.json`` and ``throughput.md`` to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import RESULTS, write_report
+
+#: The issue's targets: per core in aggregate, the batch against the one-case loop, two workers against one.
+TARGET_PER_CORE, TARGET_BATCH_RATIO, TARGET_SCALING = 25.0, 2.5, 1.7
+
+
+def in_process(duration: float, batch: int, repeats: int) -> dict:
+    """The one-case loop and the lockstep batch on the same cases, interleaved rounds (one core)."""
+    from hexapod_pin import HexapodDesign
+    from hexapod_pin.batch_studies import run_study_batch
+    from hexapod_pin.simulation import Plant
+    from hexapod_pin.studies import StudyConfig, run_study, study_internal_model
+
+    design = HexapodDesign.default()
+    configs = [StudyConfig(duration=duration, clamp_until=0.0, settle=0.25 * duration, seed=s)
+               for s in range(1, batch + 1)]  # fmt: skip
+    plant = Plant(design, dt=configs[0].dt)
+    internal = study_internal_model(design, configs[0])
+    one = [run_study(c, design, plant=plant, internal=internal) for c in configs[:1]]
+    both = run_study_batch(configs[:1], design, plant=plant, internal=internal)
+    assert np.array_equal(one[0][0].pose, both[0][0].pose)  # the same numbers (the tests check every array)
+    runs = {
+        "one case at a time": lambda: [run_study(c, design, plant=plant, internal=internal) for c in configs],
+        "lockstep batch": lambda: run_study_batch(configs, design, plant=plant, internal=internal),
+    }
+    walls: dict[str, list[float]] = {k: [] for k in runs}
+    cpus: dict[str, list[float]] = {k: [] for k in runs}
+    for _ in range(repeats):  # interleaved rounds: wall and CPU time (this process) of each
+        for k, f in runs.items():
+            c0, t0 = time.process_time(), time.perf_counter()
+            f()
+            walls[k].append(time.perf_counter() - t0)
+            cpus[k].append(time.process_time() - c0)
+    simulated = batch * duration
+    rows = {}
+    for k in runs:
+        wall, cpu = float(np.median(walls[k])), float(np.median(cpus[k]))
+        rows[k] = {"wall_s": wall, "cpu_s": cpu, "rate": simulated / wall, "rate_cpu": simulated / cpu,
+                   "walls": walls[k], "cpus": cpus[k]}  # fmt: skip
+    ratios = [a / b for a, b in zip(walls["one case at a time"], walls["lockstep batch"], strict=True)]
+    ratios_cpu = [a / b for a, b in zip(cpus["one case at a time"], cpus["lockstep batch"], strict=True)]
+    return {"cases": batch, "duration_s": duration, "rows": rows, "ratio": float(np.median(ratios)),
+            "ratio_cpu": float(np.median(ratios_cpu)), "ratios": ratios, "ratios_cpu": ratios_cpu}  # fmt: skip
+
+
+def sweeps(tmp: Path, duration: float, cases: int, repeats: int) -> dict:
+    """Sweeps of ``cases`` noise seeds on 1 and 2 local workers: batched and one case per task."""
+    from distributed import Client, LocalCluster
+
+    from hexapod_pin.sweeps import SweepSpec, run_sweep
+
+    def spec(n: int, offset: int) -> SweepSpec:
+        seeds = list(range(offset, offset + n))
+        fixed = {"study.duration": duration, "study.clamp_until": 0.0, "study.settle": 0.25 * duration}
+        return SweepSpec.grid("isolation", {"excitation.seed": seeds}, fixed=fixed)
+
+    out: dict = {}
+    for n_workers in (1, 2):
+        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        walls: dict[str, list[float]] = {"batched": [], "one case per task": []}
+        cpus: dict[str, list[float]] = {"batched": [], "one case per task": []}
+        with Client(cluster) as client:
+            run_sweep(spec(2 * n_workers, 10_000), tmp / f"warm{n_workers}.zarr", client=client, progress=False)
+            for r in range(repeats):
+                for name, size in (("batched", None), ("one case per task", 1)):
+                    c0 = sum(client.run(time.process_time).values())  # the workers' CPU time
+                    t0 = time.perf_counter()
+                    s = run_sweep(spec(cases, 1), tmp / f"w{n_workers}-{r}-{size}.zarr", client=client,
+                                  progress=False, batch_size=size)  # fmt: skip
+                    walls[name].append(time.perf_counter() - t0)
+                    cpus[name].append(sum(client.run(time.process_time).values()) - c0)
+                    assert s.failed == 0 and s.remaining == 0
+        cluster.close()
+        for name, w in walls.items():
+            wall, cpu = float(np.median(w)), float(np.median(cpus[name]))
+            rate = cases * duration / wall
+            out[f"{n_workers} worker{'s' if n_workers > 1 else ''}, {name}"] = {
+                "workers": n_workers, "wall_s": wall, "cpu_s": cpu, "rate": rate, "rate_per_core": rate / n_workers,
+                "rate_cpu": cases * duration / cpu, "walls": w, "cpus": cpus[name],
+            }  # fmt: skip
+    return out
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=1.0, help="simulated time per case [s]")
+    ap.add_argument("--batch", type=int, default=8, help="cases of the in-process comparison")
+    ap.add_argument("--cases", type=int, default=32, help="cases of each sweep")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--skip-workers", action="store_true")
+    ap.add_argument("--quick", action="store_true", help="a smoke run: tiny sizes, no cluster")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.duration, args.batch, args.repeats, args.skip_workers = 0.05, 2, 1, True
+    load0 = os.getloadavg()
+    result: dict = {"in_process": in_process(args.duration, args.batch, args.repeats)}
+    if not args.skip_workers:
+        tmp = Path(tempfile.mkdtemp(prefix="bench_throughput_"))
+        try:
+            result["sweeps"] = sweeps(tmp, args.duration, args.cases, args.repeats)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    result["load_average"] = [load0, os.getloadavg()]
+    ip = result["in_process"]
+    lines = [
+        "| run | workers | wall [s] | simulated s per wall s | per worker | CPU [s] | simulated s per CPU s |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for k, r in ip["rows"].items():
+        lines.append(f"| in process, {ip['cases']} cases, {k} | 1 | {r['wall_s']:.2f} | {r['rate']:.1f} | "
+                     f"{r['rate']:.1f} | {r['cpu_s']:.2f} | {r['rate_cpu']:.1f} |")  # fmt: skip
+    best = ip["rows"]["lockstep batch"]["rate"]
+    met = "met" if ip["ratio"] >= TARGET_BATCH_RATIO else "missed"
+    checks = [f"lockstep batch / one-case loop (median of the rounds' ratios): {ip['ratio']:.2f} in wall time, "
+              f"{ip['ratio_cpu']:.2f} in CPU time (target >= {TARGET_BATCH_RATIO}: {met})"]  # fmt: skip
+    if "sweeps" in result:
+        sw = result["sweeps"]
+        for k, r in sw.items():
+            lines.append(f"| sweep of {args.cases} cases, {k} | {r['workers']} | {r['wall_s']:.2f} | {r['rate']:.1f} "
+                         f"| {r['rate_per_core']:.1f} | {r['cpu_s']:.2f} | {r['rate_cpu']:.1f} |")  # fmt: skip
+        for name in ("batched", "one case per task"):
+            s = sw[f"2 workers, {name}"]["rate"] / sw[f"1 worker, {name}"]["rate"]
+            result[f"scaling_{name.replace(' ', '_')}"] = s
+            checks.append(f"2 workers / 1 worker, {name}: {s:.2f} (target >= {TARGET_SCALING}: "
+                          f"{'met' if s >= TARGET_SCALING else 'missed'})")  # fmt: skip
+        best = sw["2 workers, batched"]["rate_per_core"]
+        cpu_rate = sw["2 workers, batched"]["rate_cpu"]
+        met = "met" if best >= TARGET_PER_CORE else "missed"
+        checks.append(f"per core in aggregate, 2 workers batched: {best:.1f} per wall s, {cpu_rate:.1f} per CPU s of "
+                      f"the workers (target >= {TARGET_PER_CORE:.0f}: {met})")  # fmt: skip
+    result["per_core"] = best
+    result["verdict"] = "met" if best >= TARGET_PER_CORE and ip["ratio"] >= TARGET_BATCH_RATIO else "missed"
+    lines += ["", *(f"- {c}" for c in checks), "",
+              "CPU time: this process's (in process) or the workers' (`client.run(time.process_time)` before and "
+              "after each sweep): what the cases cost whatever else runs on the machine; wall time also holds the "
+              "waits for a core on a shared machine.", "",
+              f"Study 1 under control, {args.duration:g} s per case, 1 kHz, RK4 at 1 ms, reduced internal model; "
+              f"medians of {args.repeats} interleaved rounds; load average {load0[0]:.1f} -> "
+              f"{result['load_average'][1][0]:.1f}."]  # fmt: skip
+    write_report(args.out, "throughput", result, "\n".join(lines))
+    return result
+
+
+if __name__ == "__main__":
+    main()
