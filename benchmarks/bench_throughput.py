@@ -71,6 +71,65 @@ def in_process(duration: float, batch: int, repeats: int) -> dict:
             "ratio_cpu": float(np.median(ratios_cpu)), "ratios": ratios, "ratios_cpu": ratios_cpu}  # fmt: skip
 
 
+def breakdown(batch: int, repeats: int = 5, number: int = 200) -> dict:
+    """Where a batched step's time goes: each part of one lockstep step timed alone on a batch's end state
+    (best of ``repeats`` x ``number`` calls), in us per case and step (an RK4 step has four crba, four rnea and
+    four rates calls)."""
+    import dataclasses
+    import timeit
+
+    import pinocchio as pin
+
+    from hexapod_pin import HexapodDesign
+    from hexapod_pin.batch_kernel import end_batch, observe_batch, rates_batch
+    from hexapod_pin.batch_simulation import _Batch
+    from hexapod_pin.control import StabilizationTracking
+    from hexapod_pin.reference_design import BASE_PLATE_RADIUS
+    from hexapod_pin.simulation import Plant
+    from hexapod_pin.studies import StudyConfig, base_motion, study_internal_model
+    from hexapod_pin.trajectories import FixedPose
+
+    d = HexapodDesign.default()
+    p = Plant(d, dt=1e-3)
+    cfg = StudyConfig(duration=0.1, clamp_until=0.0)
+    im = study_internal_model(d, cfg)
+    bases = [base_motion(dataclasses.replace(cfg, seed=s), BASE_PLATE_RADIUS) for s in range(batch)]
+    ref = FixedPose(np.array([0, 0, d.home_pose[2], 0, 0, 0.0]))
+    bt = _Batch(p, [StabilizationTracking(im) for _ in range(batch)], [ref] * batch, bases, [None] * batch, 100, 1,
+                1e-3, 0.1, 0.0, 0, 0.0)  # fmt: skip
+    bt.run()
+    m, dd, conv, act, ef = p.model.model, p.model.data, p.model.crba_convention, bt.active, p.energy_function()
+    rk0, cb, work = bt.rk.copy(), np.ones(batch), np.zeros(batch)
+
+    def us(f, per_step: int = 1) -> float:
+        return per_step * min(timeit.repeat(f, number=number, repeat=repeats)) / number * 1e6 / batch
+
+    def end():
+        bt.rk[:] = rk0
+        end_batch(act, bt.rk, 1e-3, True, bt.table, 12, bt.cf, bt.ci, bt.ws, bt.red.limits, work)
+
+    parts = {
+        "crba (4 per step)": us(lambda: [bt.M_t.__setitem__(b, pin.crba(m, dd, bt.tq[b], conv)) for b in act], 4),
+        "rnea (4 per step)": us(
+            lambda: [bt.h_t.__setitem__(b, pin.rnea(m, dd, bt.tq[b], bt.tv[b], bt.ta[b])) for b in act], 4
+        ),
+        "energy (computeMechanicalEnergy)": us(lambda: [ef(bt.tq[b], bt.tv[b]) for b in act]),
+        "controller's rnea": us(lambda: [bt.c_tau.__setitem__(b, pin.rnea(im._m, im._d, *bt.c_views[b])) for b in act]),
+        "compiled rates (4 per step)": us(
+            lambda: rates_batch(act, bt.rk, 3, -1.0, bt.M_t, bt.h_t, bt.table, 10, 10, bt.cf, bt.ci, bt.ws), 4
+        ),
+        "compiled step end": us(end),
+        "compiled records": us(
+            lambda: observe_batch(act, bt.rk, bt.ws, bt.cf, bt.ci, 50, bt.pose, bt.twist, bt.legs, bt.closure, cb)
+        ),
+        "controller (all)": us(lambda: bt._control(50, 0.05)),
+    }
+    pinocchio = sum(v for k, v in parts.items() if "rnea" in k or "crba" in k or "energy" in k)
+    total = sum(v for k, v in parts.items() if k != "controller's rnea")
+    return {"batch": batch, "us_per_case_step": parts, "pinocchio_us": pinocchio, "total_us": total,
+            "pinocchio_share": pinocchio / total}  # fmt: skip
+
+
 def sweeps(tmp: Path, duration: float, cases: int, repeats: int) -> dict:
     """Sweeps of ``cases`` noise seeds on 1 and 2 local workers: batched and one case per task."""
     from distributed import Client, LocalCluster
@@ -123,6 +182,7 @@ def main(argv: list[str] | None = None) -> dict:
         args.duration, args.batch, args.repeats, args.skip_workers = 0.05, 2, 1, True
     load0 = os.getloadavg()
     result: dict = {"in_process": in_process(args.duration, args.batch, args.repeats)}
+    result["breakdown"] = breakdown(args.batch, number=20 if args.quick else 200)
     if not args.skip_workers:
         tmp = Path(tempfile.mkdtemp(prefix="bench_throughput_"))
         try:
@@ -157,6 +217,11 @@ def main(argv: list[str] | None = None) -> dict:
         met = "met" if best >= TARGET_PER_CORE else "missed"
         checks.append(f"per core in aggregate, 2 workers batched: {best:.1f} per wall s, {cpu_rate:.1f} per CPU s of "
                       f"the workers (target >= {TARGET_PER_CORE:.0f}: {met})")  # fmt: skip
+    bd = result["breakdown"]
+    checks.append(f"where a batched step goes ({bd['batch']} cases, us per case and step, each part alone): "
+                  + ", ".join(f"{k} {v:.1f}" for k, v in bd["us_per_case_step"].items())
+                  + f"; Pinocchio's calls {bd['pinocchio_us']:.1f} of {bd['total_us']:.1f} "
+                  f"({100 * bd['pinocchio_share']:.0f} %)")  # fmt: skip
     result["per_core"] = best
     result["verdict"] = "met" if best >= TARGET_PER_CORE and ip["ratio"] >= TARGET_BATCH_RATIO else "missed"
     lines += ["", *(f"- {c}" for c in checks), "",
