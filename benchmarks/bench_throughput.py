@@ -124,10 +124,26 @@ def breakdown(batch: int, repeats: int = 5, number: int = 200) -> dict:
         ),
         "controller (all)": us(lambda: bt._control(50, 0.05)),
     }
+    # Beside them: one compiled call's dispatch (the rates kernel on no case), per call; Pinocchio's
+    # rneaInParallel on the batch's configurations (one thread), per case, against the loop of rnea calls above.
+    none = np.zeros(0, dtype=np.int64)
+    dispatch = batch * us(lambda: rates_batch(none, bt.rk, 3, -1.0, bt.M_t, bt.h_t, bt.table, 10, 10, bt.cf, bt.ci,
+                                              bt.ws))  # fmt: skip
+    nq, nv = m.nq, m.nv
+    Q = np.asfortranarray(np.stack([bt.tq[b] for b in range(batch)], axis=1))
+    V, A = (np.asfortranarray(np.stack([x[b] for b in range(batch)], axis=1)) for x in (bt.tv, bt.ta))
+    tau = np.zeros((nv, batch), order="F")
+    pool = pin.ModelPool(m, 1)
+    pin.rneaInParallel(1, pool, Q, V, A, tau)
+    same = all(np.array_equal(tau[:, b], pin.rnea(m, dd, bt.tq[b], bt.tv[b], bt.ta[b])) for b in range(batch))
+    parallel = us(lambda: pin.rneaInParallel(1, pool, Q, V, A, tau))
+    assert Q.shape == (nq, batch)
     pinocchio = sum(v for k, v in parts.items() if "rnea" in k or "crba" in k or "energy" in k)
     total = sum(v for k, v in parts.items() if k != "controller's rnea")
     return {"batch": batch, "us_per_case_step": parts, "pinocchio_us": pinocchio, "total_us": total,
-            "pinocchio_share": pinocchio / total}  # fmt: skip
+            "pinocchio_share": pinocchio / total, "dispatch_us_per_call": dispatch,
+            "rnea_loop_us_per_case": parts["rnea (4 per step)"] / 4, "rnea_in_parallel_us_per_case": parallel,
+            "rnea_in_parallel_equal": same}  # fmt: skip
 
 
 def sweeps(tmp: Path, duration: float, cases: int, repeats: int) -> dict:
@@ -221,7 +237,10 @@ def main(argv: list[str] | None = None) -> dict:
     checks.append(f"where a batched step goes ({bd['batch']} cases, us per case and step, each part alone): "
                   + ", ".join(f"{k} {v:.1f}" for k, v in bd["us_per_case_step"].items())
                   + f"; Pinocchio's calls {bd['pinocchio_us']:.1f} of {bd['total_us']:.1f} "
-                  f"({100 * bd['pinocchio_share']:.0f} %)")  # fmt: skip
+                  f"({100 * bd['pinocchio_share']:.0f} %); one compiled call's dispatch "
+                  f"{bd['dispatch_us_per_call']:.2f} us; rnea per case in a loop {bd['rnea_loop_us_per_case']:.2f} "
+                  f"us, in one rneaInParallel (1 thread) {bd['rnea_in_parallel_us_per_case']:.2f} us "
+                  f"(equal bit for bit: {bd['rnea_in_parallel_equal']})")  # fmt: skip
     result["per_core"] = best
     result["verdict"] = "met" if best >= TARGET_PER_CORE and ip["ratio"] >= TARGET_BATCH_RATIO else "missed"
     lines += ["", *(f"- {c}" for c in checks), "",
