@@ -47,9 +47,19 @@ def in_process(duration: float, batch: int, repeats: int) -> dict:
     one = [run_study(c, design, plant=plant, internal=internal) for c in configs[:1]]
     both = run_study_batch(configs[:1], design, plant=plant, internal=internal)
     assert np.array_equal(one[0][0].pose, both[0][0].pose)  # the same numbers (the tests check every array)
+    import hexapod_pin.batch_simulation as bs
+
+    def batch_run(parallel: bool):
+        bs.RNEA_IN_PARALLEL = parallel
+        try:
+            return run_study_batch(configs, design, plant=plant, internal=internal)
+        finally:
+            bs.RNEA_IN_PARALLEL = True
+
     runs = {
         "one case at a time": lambda: [run_study(c, design, plant=plant, internal=internal) for c in configs],
-        "lockstep batch": lambda: run_study_batch(configs, design, plant=plant, internal=internal),
+        "lockstep batch": lambda: batch_run(True),
+        "lockstep batch, rnea per case": lambda: batch_run(False),
     }
     walls: dict[str, list[float]] = {k: [] for k in runs}
     cpus: dict[str, list[float]] = {k: [] for k in runs}
@@ -67,8 +77,10 @@ def in_process(duration: float, batch: int, repeats: int) -> dict:
                    "walls": walls[k], "cpus": cpus[k]}  # fmt: skip
     ratios = [a / b for a, b in zip(walls["one case at a time"], walls["lockstep batch"], strict=True)]
     ratios_cpu = [a / b for a, b in zip(cpus["one case at a time"], cpus["lockstep batch"], strict=True)]
+    parallel_cpu = [a / b for a, b in zip(cpus["lockstep batch, rnea per case"], cpus["lockstep batch"], strict=True)]
     return {"cases": batch, "duration_s": duration, "rows": rows, "ratio": float(np.median(ratios)),
-            "ratio_cpu": float(np.median(ratios_cpu)), "ratios": ratios, "ratios_cpu": ratios_cpu}  # fmt: skip
+            "ratio_cpu": float(np.median(ratios_cpu)), "ratios": ratios, "ratios_cpu": ratios_cpu,
+            "rnea_in_parallel_gain_cpu": float(np.median(parallel_cpu))}  # fmt: skip
 
 
 def breakdown(batch: int, repeats: int = 5, number: int = 200) -> dict:
@@ -217,7 +229,9 @@ def main(argv: list[str] | None = None) -> dict:
     best = ip["rows"]["lockstep batch"]["rate"]
     met = "met" if ip["ratio"] >= TARGET_BATCH_RATIO else "missed"
     checks = [f"lockstep batch / one-case loop (median of the rounds' ratios): {ip['ratio']:.2f} in wall time, "
-              f"{ip['ratio_cpu']:.2f} in CPU time (target >= {TARGET_BATCH_RATIO}: {met})"]  # fmt: skip
+              f"{ip['ratio_cpu']:.2f} in CPU time (target >= {TARGET_BATCH_RATIO}: {met}); the batch with its rnea "
+              f"per case takes {ip['rnea_in_parallel_gain_cpu']:.2f} x the CPU time of the batch with "
+              "rneaInParallel"]  # fmt: skip
     if "sweeps" in result:
         sw = result["sweeps"]
         for k, r in sw.items():

@@ -47,6 +47,18 @@ def rates_batch(active, rk, i, h_next, M_t, h_t, table, row, next_row, cf, ci, w
 
 
 @njit(cache=True)
+def gather_batch(active, ws, nq, nv, q, v, a) -> None:
+    """Each active case's tree state ``q, v, a`` from its workspace into the rows of ``q (B, nq)``, ``v, a (B, nv)``
+    (the columns of the Fortran-ordered arrays Pinocchio's ``rneaInParallel`` takes)."""
+    for b in active:
+        for i in range(nq):
+            q[b, i] = ws[b, i]
+        for i in range(nv):
+            v[b, i] = ws[b, nq + i]
+            a[b, i] = ws[b, nq + nv + i]
+
+
+@njit(cache=True)
 def end_batch(active, rk, dt, rk4, table, row, cf, ci, ws, limits, work) -> int:
     """:func:`~hexapod_pin.loop_kernel.rk_end` per case, the end base at ``table[b, row]``; its work [J] into
     ``work (B,)``. Returns how many active cases ended the step with a status other than ``STATUS_OK``."""
@@ -104,5 +116,5 @@ def moments_batch(active, k, ws, ci, tau, body, twist, platform_only, pitch, out
     return bad
 
 
-__all__ = ["begin_batch", "command_batch", "end_batch", "moments_batch", "observe_batch", "rates_batch",
+__all__ = ["begin_batch", "command_batch", "end_batch", "gather_batch", "moments_batch", "observe_batch", "rates_batch",
            "start_batch"]  # fmt: skip

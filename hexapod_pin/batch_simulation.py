@@ -26,7 +26,16 @@ import numpy as np
 import pinocchio as pin
 
 from ._checks import as_count, as_non_negative, as_positive, as_scalar
-from .batch_kernel import begin_batch, command_batch, end_batch, moments_batch, observe_batch, rates_batch, start_batch
+from .batch_kernel import (
+    begin_batch,
+    command_batch,
+    end_batch,
+    gather_batch,
+    moments_batch,
+    observe_batch,
+    rates_batch,
+    start_batch,
+)
 from .control import Controller, Measurement, Reference, StabilizationTracking
 from .errors import InputError, InputTypeError
 from .kinematics import inverse_kinematics
@@ -47,6 +56,9 @@ from .tree_kernel import BASE_SIZE, workspace_offsets
 
 #: Largest batch (the records of every case are held in memory).
 MAX_BATCH = 1024
+#: The stages' ``rnea`` of the whole batch in one ``pin.rneaInParallel`` call (one thread; equal to the loop of
+#: ``rnea`` calls bit for bit) rather than one call per case (``benchmarks/bench_throughput.py`` times both).
+RNEA_IN_PARALLEL = True
 
 
 @dataclass(frozen=True)
@@ -166,6 +178,9 @@ class _Batch:
         self.tv = [self.ws[b, o[1] : o[2]] for b in range(B)]
         self.ta = [self.ws[b, o[2] : o[3]] for b in range(B)]
         self.M_t, self.h_t = np.zeros((B, m.nv, m.nv)), np.zeros((B, m.nv))
+        # rneaInParallel's inputs and output are (n, B) Fortran-ordered: the transposes of these (B, n) rows
+        self.pool = pin.ModelPool(m.model, 1) if RNEA_IN_PARALLEL else None
+        self.q_rows, self.v_rows, self.a_rows = np.zeros((B, m.nq)), np.zeros((B, m.nv)), np.zeros((B, m.nv))
         self.out: list[SimulationResult | DropOut | None] = [None] * B
         self.active = np.arange(B, dtype=np.int64)
         c0 = controllers[0]
@@ -200,7 +215,8 @@ class _Batch:
         dW = np.zeros(B)
         energy_fn, sat, tol = p.energy_function(), p.saturation, p.closure_tolerance
         m, d, conv = p.model.model, p.model.data, p.model.crba_convention
-        crba, rnea = pin.crba, pin.rnea
+        crba, rnea, rnea_all, pool = pin.crba, pin.rnea, pin.rneaInParallel, self.pool
+        qr, vr, ar, nq, nv = self.q_rows, self.v_rows, self.a_rows, m.nq, m.nv
         dt, rk4, pitch, limits = p.dt, p.integrator == "rk4", self.red._pitch, self.red.limits
         rk, ws, cf, ci, table = self.rk, self.ws, self.cf, self.ci, self.table
         M_t, h_t, tq, tv, ta = self.M_t, self.h_t, self.tq, self.tv, self.ta
@@ -250,9 +266,15 @@ class _Batch:
                 stages = ((0, 0.5 * dt, row, row + 1), (1, 0.5 * dt, row + 1, row + 1), (2, dt, row + 1, row + 2),
                           (3, -1.0, row + 2, row + 2)) if rk4 else ((0, -1.0, row, row),)  # fmt: skip
                 for i, h, r0, r1 in stages:
-                    for b in act:
-                        M_t[b] = crba(m, d, tq[b], conv)
-                        h_t[b] = rnea(m, d, tq[b], tv[b], ta[b])
+                    if pool is None:
+                        for b in act:
+                            M_t[b] = crba(m, d, tq[b], conv)
+                            h_t[b] = rnea(m, d, tq[b], tv[b], ta[b])
+                    else:
+                        for b in act:
+                            M_t[b] = crba(m, d, tq[b], conv)
+                        gather_batch(act, ws, nq, nv, qr, vr, ar)
+                        rnea_all(1, pool, qr.T, vr.T, ar.T, h_t.T)  # into h_t's rows
                     rates_batch(act, rk, i, h, M_t, h_t, table, r0, r1, cf, ci, ws)
                 if end_batch(act, rk, dt, rk4, table, row + 2, cf, ci, ws, limits, dW):
                     for b in act[rk[act, RK_STATUS] != STATUS_OK]:

@@ -38,9 +38,13 @@ def _noise(seed: int, amplitude: float = 0.042):
     return base_motion(StudyConfig(duration=0.4, seed=seed, border_displacement=amplitude), BASE_PLATE_RADIUS)
 
 
-@pytest.mark.parametrize("model", ["reduced", "full"])
-def test_batch_equals_simulate_bit_for_bit(plant, model):
-    """Isolation runs (clamped, then eq. 7) with other noise seeds and bandwidths: the batch's compiled path."""
+@pytest.mark.parametrize(("model", "parallel"), [("reduced", True), ("full", True), ("reduced", False)])
+def test_batch_equals_simulate_bit_for_bit(plant, model, parallel, monkeypatch):
+    """Isolation runs (clamped, then eq. 7) with other noise seeds and bandwidths: the batch's compiled path, its
+    stages' rnea in one rneaInParallel call or one call per case."""
+    import hexapod_pin.batch_simulation as bs
+
+    monkeypatch.setattr(bs, "RNEA_IN_PARALLEL", parallel)
     internal = study_internal_model(DESIGN, StudyConfig(model=model))
     ref = FixedPose(np.array([0, 0, DESIGN.home_pose[2], 0, 0, 0.0]))
     bases = [_noise(1), _noise(2), _noise(3, 0.03)]
