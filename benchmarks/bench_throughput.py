@@ -6,7 +6,8 @@ Side by side in one run, medians of interleaved rounds:
    the lockstep batch (:func:`hexapod_pin.batch_studies.run_study_batch`) on the same ``--batch`` cases (other
    noise seeds, one design and settings).
 2. Sweeps (:func:`hexapod_pin.sweeps.run_sweep`) on a local Dask cluster of 1 and of 2 worker processes with one
-   thread each: the engine's lockstep batches and one case per task (``batch_size=1``); the scaling 2 : 1.
+   thread each: the engine's lockstep batches of 8 (``batch_size=8``) and one case per task (``batch_size=1``);
+   the scaling 2 : 1.
 
 Run ``python benchmarks/bench_throughput.py [--duration 1] [--batch 8] [--cases 32] [--repeats 3]``;
 ``--quick`` is a smoke run (figures meaningless). Writes ``throughput.json`` and ``throughput.md`` to ``--out``.
@@ -177,7 +178,7 @@ def sweeps(tmp: Path, duration: float, cases: int, repeats: int) -> dict:
         with Client(cluster) as client:
             run_sweep(spec(2 * n_workers, 10_000), tmp / f"warm{n_workers}.zarr", client=client, progress=False)
             for r in range(repeats):
-                for name, size in (("batched", None), ("one case per task", 1)):
+                for name, size in (("batched", 8), ("one case per task", 1)):
                     c0 = sum(client.run(time.process_time).values())  # the workers' CPU time
                     t0 = time.perf_counter()
                     s = run_sweep(spec(cases, 1), tmp / f"w{n_workers}-{r}-{size}.zarr", client=client,

@@ -168,8 +168,9 @@ MAX_BATCH_CASES = 8
 
 def batches(study, todo: list, n_workers: int, batch_size: int | None = None) -> list[list]:
     """``todo``'s cases grouped for the workers: lists of cases of one batch key (the study's ``batch_key``), at
-    most ``batch_size`` each (default: :data:`MAX_BATCH_CASES`, and no more than half of a group's cases per
-    worker, so that every worker gets several tasks); a study without a batch hook gets one case per list."""
+    most ``batch_size`` each (default: :data:`MAX_BATCH_CASES`, and no more than a quarter of a group's cases per
+    worker, so that every worker gets several tasks: a killed worker loses little, the load stays balanced); a
+    study without a batch hook gets one case per list."""
     if study.batch is None or batch_size == 1:
         return [[t] for t in todo]
     groups: dict[Any, list] = {}
@@ -180,7 +181,7 @@ def batches(study, todo: list, n_workers: int, batch_size: int | None = None) ->
         (alone.append([t]) if key is None else groups.setdefault(key, []).append(t))
     out = []
     for cases in groups.values():
-        size = batch_size or max(1, min(MAX_BATCH_CASES, len(cases) // (2 * max(1, n_workers))))
+        size = batch_size or max(1, min(MAX_BATCH_CASES, len(cases) // (4 * max(1, n_workers))))
         out += [cases[j : j + size] for j in range(0, len(cases), size)]
     return sorted(out + alone, key=lambda b: b[0][0])
 
