@@ -164,3 +164,41 @@ def test_engine_batches_store_what_single_cases_store():
             assert np.array_equal(rec["outputs"][k], v, equal_nan=True), k
     assert recs[0]["error"] and not recs[1]["error"] and recs[1]["outputs"]["simulated_s"] > 0
     assert [len(g) for g in batches(study, tasks, 1, batch_size=1)] == [1] * len(tasks)
+
+
+def test_euler_and_substeps_equal_simulate():
+    """Semi-implicit Euler, and two plant steps per control sample (RK4 at 0.5 ms under a 1 kHz controller)."""
+    internal = study_internal_model(DESIGN, StudyConfig())
+    bases = [_noise(21), _noise(22)]
+    for plant in (Plant(DESIGN, dt=1e-3, integrator="euler"), Plant(DESIGN, dt=5e-4)):
+        one = [simulate(plant, StabilizationTracking(internal), base=b, duration=0.1, clamp_until=0.02) for b in bases]
+        two = simulate_batch(plant, [StabilizationTracking(internal) for _ in bases], bases=bases, duration=0.1,
+                             clamp_until=0.02)  # fmt: skip
+        for s, r in zip(one, two, strict=True):
+            _same(s, r)
+
+
+def _fake_one(params, context):
+    if params.get("x") == 1:
+        raise ValueError("case one fails")
+    return {"m": 2.0 * params["x"]}
+
+
+def _fake_batch(cases):
+    return [ValueError("case one fails") if p.get("x") == 1 else {"m": 2.0 * p["x"]} for p, _ in cases]
+
+
+def _broken_batch(cases):
+    raise RuntimeError("the batch itself fails")
+
+
+def test_engine_batch_records_keep_each_case_error_and_a_failed_batch_runs_its_cases_alone():
+    from hexapod_pin.sweeps.engine import run_batch
+
+    cases = [(i, {"x": i}, DESIGN, "h", 7) for i in range(3)]
+    for batch in (_fake_batch, _broken_batch):
+        recs = run_batch(_fake_one, ("m",), {}, batch, cases)
+        assert [r["index"] for r in recs] == [0, 1, 2]
+        assert recs[1]["error"] == "ValueError: case one fails" and recs[1]["outputs"] == {}
+        assert [r["outputs"].get("m") for r in recs] == [0.0, None, 4.0]
+        assert all(r["error"] == "" for r in (recs[0], recs[2]))
