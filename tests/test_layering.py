@@ -32,6 +32,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "homotopy_kernel",
         "homotopy_rk4",
         "interference_kernel",
+        "batch_kernel",
     ),
     # a hexapod's data: bodies, the dataclass, the reference design, files, rotations and input checks on designs
     "design": (
@@ -71,10 +72,11 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "estimation.sensors",
     ),
     # motions, the constrained forward-dynamics plant, the closed loop and its results
-    "simulation": ("trajectories", "simulation", "result_io"),
+    "simulation": ("trajectories", "simulation", "batch_simulation", "result_io"),
     # the paper's studies and everything built from many runs
     "studies": (
         "studies",
+        "batch_studies",
         "ladder",
         "study_command",
         "frequency_response",

@@ -126,18 +126,22 @@ def test_cluster_interrupt_kill_and_determinism(tmp_path, cluster):
 
     # 2. The rerun computes only the missing cases; one worker is killed by its PID on the way.
     killed = []
+    by_pid = {w.pid: w for w in workers}
 
     def kill_one(record: dict) -> None:
-        if not killed and len(seen) == 1:
-            os.kill(workers[0].pid, signal.SIGKILL)
-            killed.append(workers[0].pid)
+        # Kill the worker that computed the rerun's first stored case (its name is "host:pid"), so that both
+        # workers are sure to have computed stored cases; the batches left go to the survivor.
+        if not killed:
+            pid = int(record["worker"].rsplit(":", 1)[1])
+            os.kill(pid, signal.SIGKILL)
+            killed.append(by_pid[pid])
         seen.append(record["index"])
 
     seen: list[int] = []
     with Client(addr, timeout=60) as client:
         client.wait_for_workers(2, timeout=60)
         summary = run_sweep(spec, store, client=client, progress=False, on_case=kill_one)
-    assert killed and workers[0].wait(timeout=10) == -signal.SIGKILL
+    assert killed and killed[0].wait(timeout=10) == -signal.SIGKILL
     assert (summary.computed, summary.already_done, summary.remaining, summary.failed) == (N_CASES - k, k, 0, 0)
     ds = open_results(store).load()
     assert ds["done"].values.all() and (ds["error"].values == "").all()
