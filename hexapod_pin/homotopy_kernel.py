@@ -139,6 +139,15 @@ def _newton_step(z, par, c, F, J, dz) -> bool:
 
 
 @njit(cache=True)
+def _recip(a) -> complex:
+    """``1 / a`` for a nonzero complex ``a``, scaled against overflow (no call to the library division)."""
+    s = abs(a.real) + abs(a.imag)
+    ar, ai = a.real / s, a.imag / s
+    r = 1.0 / (s * (ar * ar + ai * ai))
+    return complex(ar * r, -ai * r)
+
+
+@njit(cache=True)
 def _lu_factor(A, piv) -> bool:
     """LU with partial pivoting of the 8 x 8 complex ``A`` in place, pivots in ``piv``; False if singular. The
     diagonal holds the reciprocals of ``U``'s pivots (:func:`_lu_apply` multiplies: no complex division there)."""
@@ -155,7 +164,7 @@ def _lu_factor(A, piv) -> bool:
         if p != k:
             for j in range(n):
                 A[k, j], A[p, j] = A[p, j], A[k, j]
-        inv = 1.0 / A[k, k]
+        inv = _recip(A[k, k])
         A[k, k] = inv
         for i in range(k + 1, n):
             A[i, k] *= inv
@@ -269,6 +278,30 @@ def _taylor(Z, V, pc, dpar, LU, piv, rhs) -> None:
 
 
 @njit(cache=True)
+def _pade(Z, delta, out) -> None:
+    """The predictor: per component ``i``, the ``[ORDER - 1 / 1]`` Pade approximant of the Taylor polynomial
+    ``sum_j Z[j, i] delta^j`` at ``delta``, ``sum_{j < ORDER - 1} Z_j delta^j + Z_{ORDER-1} delta^(ORDER-1) / (1 -
+    (Z_ORDER / Z_{ORDER-1}) delta)``, into ``out (8,)``. It agrees with the Taylor polynomial to order ``ORDER`` and
+    steps past a nearby pole; where ``Z_{ORDER-1, i}`` is 0 it is the Taylor polynomial. No complex division (the
+    quotient is ``Z_{ORDER-1} m / (m - conj(Z_{ORDER-1}) Z_ORDER delta)``, ``m = |Z_{ORDER-1}|^2``)."""
+    dd = 1.0 + 0.0j
+    for _ in range(ORDER - 1):
+        dd *= delta
+    for i in range(N):
+        acc = Z[ORDER - 2, i]
+        for j in range(ORDER - 3, -1, -1):
+            acc = acc * delta + Z[j, i]
+        a, b = Z[ORDER - 1, i], Z[ORDER, i]
+        m = a.real * a.real + a.imag * a.imag
+        den = m - a.conjugate() * b * delta
+        md = den.real * den.real + den.imag * den.imag
+        if md > 0.0:
+            out[i] = acc + a * dd * (m * den.conjugate() * (1.0 / md))
+        else:
+            out[i] = acc + (a + b * delta) * dd
+
+
+@njit(cache=True)
 def _correct(zp, pc, c, F, J, piv, rhs, dz, zn) -> float:
     """Newton's corrector at fixed parameters, at most three steps, in place on ``zp``. Returns the first
     correction (relative to ``zn``) if the iteration converged while contracting, else ``-1``: converged when a
@@ -347,12 +380,7 @@ def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_
                 fresh = False
             t1 = 1.0 if h >= 1.0 - t else t + h
             tau1 = 1.0 + 0.0j if t1 == 1.0 else _tau(t1, gamma)[0]
-            delta = tau1 - tau_c
-            for i in range(N):  # Horner
-                acc = Z[ORDER, i]
-                for j in range(ORDER - 1, -1, -1):
-                    acc = acc * delta + Z[j, i]
-                zp[i] = acc
+            _pade(Z, tau1 - tau_c, zp)
             if t1 == 1.0:
                 pc[:, :] = par1
             else:
