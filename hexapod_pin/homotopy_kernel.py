@@ -277,6 +277,73 @@ def _taylor(Z, V, pc, dpar, LU, piv, rhs) -> None:
                 V[j, k, m] += Z[j, 4 + m] + w[m]
 
 
+@njit(cache=True, fastmath=_FAST)
+def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
+    """:func:`_taylor` with the legs innermost, for the compiler to vectorise over them: the parameters transposed,
+    ``P, DP (7, 6)`` (``pc.T``, ``dpar.T``), ``V (ORDER + 1, 4, 6)``, ``acc (6,)`` scratch. The same arithmetic."""
+    e0, e1, e2, e3 = Z[0, 0], Z[0, 1], Z[0, 2], Z[0, 3]
+    for k in range(6):
+        V[0, 0, k] = Z[0, 4] - (P[0, k] * e1 + P[1, k] * e2 + P[2, k] * e3)
+        V[0, 1, k] = Z[0, 5] + e0 * P[0, k] - (P[4, k] * e3 - P[5, k] * e2)
+        V[0, 2, k] = Z[0, 6] + e0 * P[1, k] - (P[5, k] * e1 - P[3, k] * e3)
+        V[0, 3, k] = Z[0, 7] + e0 * P[2, k] - (P[3, k] * e2 - P[4, k] * e1)
+    for j in range(1, ORDER + 1):
+        ee1 = 0.0j
+        lo, hi = 1, j - 1
+        while lo < hi:
+            ee1 += 2.0 * _edot(Z, lo, hi, 0)
+            lo += 1
+            hi -= 1
+        if lo == hi:
+            ee1 += _edot(Z, lo, lo, 0)
+        ee2 = 0.0j
+        lo, hi = 0, j - 1
+        while lo < hi:
+            ee2 += 2.0 * _edot(Z, lo, hi, 0)
+            lo += 1
+            hi -= 1
+        if lo == hi:
+            ee2 += _edot(Z, lo, lo, 0)
+        f0, f1, f2, f3 = Z[j - 1, 0], Z[j - 1, 1], Z[j - 1, 2], Z[j - 1, 3]
+        for k in range(6):
+            w0 = -(DP[0, k] * f1 + DP[1, k] * f2 + DP[2, k] * f3)
+            w1 = f0 * DP[0, k] - (DP[4, k] * f3 - DP[5, k] * f2)
+            w2 = f0 * DP[1, k] - (DP[5, k] * f1 - DP[3, k] * f3)
+            w3 = f0 * DP[2, k] - (DP[3, k] * f2 - DP[4, k] * f1)
+            acc[k] = 2.0 * (V[0, 0, k] * w0 + V[0, 1, k] * w1 + V[0, 2, k] * w2 + V[0, 3, k] * w3)
+            V[j, 0, k] = w0
+            V[j, 1, k] = w1
+            V[j, 2, k] = w2
+            V[j, 3, k] = w3
+        lo, hi = 1, j - 1
+        while lo < hi:
+            for k in range(6):
+                acc[k] += 2.0 * (V[lo, 0, k] * V[hi, 0, k] + V[lo, 1, k] * V[hi, 1, k] + V[lo, 2, k] * V[hi, 2, k]
+                                 + V[lo, 3, k] * V[hi, 3, k])  # fmt: skip
+            lo += 1
+            hi -= 1
+        if lo == hi:
+            for k in range(6):
+                acc[k] += V[lo, 0, k] * V[lo, 0, k] + V[lo, 1, k] * V[lo, 1, k] + V[lo, 2, k] * V[lo, 2, k] + (
+                    V[lo, 3, k] * V[lo, 3, k]
+                )
+        for k in range(6):
+            rhs[k] = P[6, k] * ee1 + DP[6, k] * ee2 - acc[k]
+        a = 0.0j
+        for i in range(1, j):
+            a += _edot(Z, i, j - i, 4)
+        rhs[6] = -a
+        rhs[7] = 0.0
+        _lu_apply(LU, piv, rhs, Z[j])
+        e0, e1, e2, e3 = Z[j, 0], Z[j, 1], Z[j, 2], Z[j, 3]
+        g0, g1, g2, g3 = Z[j, 4], Z[j, 5], Z[j, 6], Z[j, 7]
+        for k in range(6):
+            V[j, 0, k] += g0 - (P[0, k] * e1 + P[1, k] * e2 + P[2, k] * e3)
+            V[j, 1, k] += g1 + e0 * P[0, k] - (P[4, k] * e3 - P[5, k] * e2)
+            V[j, 2, k] += g2 + e0 * P[1, k] - (P[5, k] * e1 - P[3, k] * e3)
+            V[j, 3, k] += g3 + e0 * P[2, k] - (P[3, k] * e2 - P[4, k] * e1)
+
+
 @njit(cache=True)
 def _pade(Z, delta, out) -> None:
     """The predictor: per component ``i``, the ``[ORDER - 1 / 1]`` Pade approximant of the Taylor polynomial
@@ -356,9 +423,11 @@ def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_
     J = np.empty((N, N), dtype=np.complex128)
     piv = np.empty(N, dtype=np.int64)
     Z = np.empty((ORDER + 1, N), dtype=np.complex128)
-    V = np.empty((ORDER + 1, 6, 4), dtype=np.complex128)
+    V = np.empty((ORDER + 1, 4, 6), dtype=np.complex128)
     work = np.empty((3, N), dtype=np.complex128)
     zp, dz, rhs = work[0], work[1], work[2]
+    pt, dpt = np.empty((7, 6), dtype=np.complex128), np.ascontiguousarray(dpar.T)
+    acc6 = np.empty(6, dtype=np.complex128)
     for p in range(starts.shape[0]):
         z = Z[0]
         z[:] = starts[p]
@@ -373,7 +442,8 @@ def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_
         fresh = True
         for _ in range(max_steps if ok else 0):
             if fresh:
-                _taylor(Z, V, pc, dpar, J, piv, rhs)
+                pt[:, :] = pc.T
+                _taylor_t(Z, V, pt, dpt, J, piv, rhs, acc6)
                 if h == 0.0:
                     rad = (target * (1.0 + _norm(z)) / max(_norm(Z[ORDER]), 1e-300)) ** (1.0 / ORDER)
                     h = min(0.1, rad / abs(_tau(0.0, gamma)[1]))
