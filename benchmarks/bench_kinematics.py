@@ -112,7 +112,7 @@ def main(argv: list[str] | None = None) -> dict:
         f"{m['newton_us_median']:.0f} us; the dense QR (293 x 362) and QZ (69 x 69) of the elimination template "
         f"(fkSGP's method) alone: {m['template_qr_qz_ms']:.1f} ms. One tracking step (CPU time): Taylor coefficients "
         f"{m['taylor_us']:.1f} us, corrector {m['corrector_us']:.1f} us (a system and its LU: {m['system_lu_us']:.1f} "
-        "us). "
+        f"us), Pade predictor {m['pade_us']:.2f} us. "
         f"Target <= {TARGET_MODES_MS:.0f} ms: {mv} ({m['generic_ms_median'] / TARGET_MODES_MS:.1f} x the target)."
     )
     result = {
@@ -199,7 +199,8 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
 
 def tracker_step_profile(calls: int = 20000) -> dict:
     """Where a tracking step's time goes: the order-6 Taylor coefficients, the Newton corrector (from a point 1e-4
-    off the path: two LUs) and one system evaluation with its LU, each timed over ``calls`` compiled calls [us]."""
+    off the path: two LUs), one system evaluation with its LU and the Pade predictor's evaluation, each timed over
+    ``calls`` compiled calls [us]."""
     import time
 
     from numba import njit
@@ -211,20 +212,24 @@ def tracker_step_profile(calls: int = 20000) -> dict:
     def loop(kind, z0, par, dpar, c, n):
         F, J = np.empty(8, np.complex128), np.empty((8, 8), np.complex128)
         piv, rhs, dz, zp = np.empty(8, np.int64), np.empty(8, np.complex128), np.empty(8, np.complex128), z0.copy()
-        Z, V = np.empty((hk.ORDER + 1, 8), np.complex128), np.empty((hk.ORDER + 1, 6, 4), np.complex128)
+        Z, V = np.empty((hk.ORDER + 1, 8), np.complex128), np.empty((hk.ORDER + 1, 4, 6), np.complex128)
+        P, DP, acc6 = np.ascontiguousarray(par.T), np.ascontiguousarray(dpar.T), np.empty(6, np.complex128)
         hk._system(z0, par, c, F, J)
         hk._lu_factor(J, piv)
         Z[0] = z0
         acc = 0.0
         for _ in range(n):
             if kind == 0:
-                hk._taylor(Z, V, par, dpar, J, piv, rhs)
+                hk._taylor_t(Z, V, P, DP, J, piv, rhs, acc6)
                 acc += Z[3, 0].real
+            elif kind == 3:
+                hk._pade(Z, 0.01 + 0.002j, zp)
+                acc += zp[0].real
             elif kind == 1:
                 zp[:] = z0
                 zp[0] += 1e-4
                 acc += hk._correct(zp, par, c, F, J, piv, rhs, dz, 2.0)
-            else:
+            elif kind == 2:
                 hk._system(z0, par, c, F, J)
                 hk._lu_factor(J, piv)
                 acc += J[7, 7].real
@@ -233,7 +238,7 @@ def tracker_step_profile(calls: int = 20000) -> dict:
     S = ss.start_system()
     dpar = 0.3 * (np.random.default_rng(1).normal(size=(6, 7)) + 0j)
     out = {}
-    for kind, name in enumerate(("taylor_us", "corrector_us", "system_lu_us")):
+    for kind, name in enumerate(("taylor_us", "corrector_us", "system_lu_us", "pade_us")):
         loop(kind, S.z[3], S.par, dpar, S.c, 10)
         t = time.process_time()
         loop(kind, S.z[3], S.par, dpar, S.c, calls)

@@ -14,9 +14,10 @@ stored as 7 complex numbers ``(d, sigma, s)`` with ``d = a - b`` and ``sigma = a
 part ``-d . e_v`` and the vector part ``e_0 d - sigma x e_v``, linear in the parameters.
 
 The tracker follows ``F(z; p(tau(t))) = 0`` from ``t = 0`` to ``t = 1`` along ``p = (1 - tau) p0 + tau p1`` with
-the gamma trick ``tau(t) = gamma t / (1 + (gamma - 1) t)`` (an arc in the complex ``tau`` plane): a Taylor
-predictor of order :data:`ORDER` in ``tau`` (its coefficients from one LU), a Newton corrector, step control from
-the first correction, and a Newton endgame at ``t = 1`` (:func:`track_paths`). All arithmetic is complex128; the
+the gamma trick ``tau(t) = gamma t / (1 + (gamma - 1) t)`` (an arc in the complex ``tau`` plane): a Pade
+predictor (per component ``[ORDER - 1 / 1]``, from the Taylor coefficients of order :data:`ORDER` in ``tau``, all
+from one LU), a Newton corrector, step control from the first correction, and a Newton endgame at ``t = 1``
+(:func:`track_paths`). All arithmetic is complex128; the
 8 x 8 systems use an LU with partial pivoting. The RK4 tracker of the cross-check is in
 :mod:`hexapod_pin.homotopy_rk4`.
 """
@@ -75,7 +76,7 @@ def _system(z, par, c, F, J) -> None:
 def _lu_solve(A, b, x) -> bool:
     """Solve ``A x = b`` (8 x 8 complex) by LU with partial pivoting; ``A`` and ``b`` are overwritten. False if
     a pivot is exactly zero."""
-    n = A.shape[0]
+    n = N
     for k in range(n):
         p, best = k, abs(A[k, k].real) + abs(A[k, k].imag)
         for i in range(k + 1, n):
@@ -151,7 +152,7 @@ def _recip(a) -> complex:
 def _lu_factor(A, piv) -> bool:
     """LU with partial pivoting of the 8 x 8 complex ``A`` in place, pivots in ``piv``; False if singular. The
     diagonal holds the reciprocals of ``U``'s pivots (:func:`_lu_apply` multiplies: no complex division there)."""
-    n = A.shape[0]
+    n = N
     for k in range(n):
         p, best = k, abs(A[k, k].real) + abs(A[k, k].imag)
         for i in range(k + 1, n):
@@ -177,7 +178,7 @@ def _lu_factor(A, piv) -> bool:
 @njit(cache=True)
 def _lu_apply(A, piv, b, x) -> None:
     """``x = A^{-1} b`` from :func:`_lu_factor`'s ``A, piv``; ``b`` is overwritten."""
-    n = A.shape[0]
+    n = N
     for k in range(n):
         p = piv[k]
         if p != k:
@@ -228,7 +229,8 @@ def _taylor(Z, V, pc, dpar, LU, piv, rhs) -> None:
     parameters ``pc``), each from ``F_z Z[j] = -r_j`` with the factorised ``F_z`` (``LU, piv``); ``V (ORDER + 1, 6,
     4)`` holds the legs' ``v_j = g_j + D_c e_j + dD e_{j-1}``. ``r_j`` is the order-``j`` coefficient of ``F`` without
     the ``Z[j]`` terms (``docs/assembly_modes.md``). The convolutions ``sum_i E_i . E_{j-i}`` are shared by the six
-    legs, and the symmetric ones are summed over half their terms."""
+    legs, and the symmetric ones are summed over half their terms. The tracker runs :func:`_taylor_t`, the same
+    recursion with the legs innermost (a test holds the two equal); this one is the reference."""
     for k in range(6):
         w = _dmul(pc, k, Z[0, 0], Z[0, 1], Z[0, 2], Z[0, 3])
         for m in range(4):
@@ -324,9 +326,8 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
             hi -= 1
         if lo == hi:
             for k in range(6):
-                acc[k] += V[lo, 0, k] * V[lo, 0, k] + V[lo, 1, k] * V[lo, 1, k] + V[lo, 2, k] * V[lo, 2, k] + (
-                    V[lo, 3, k] * V[lo, 3, k]
-                )
+                acc[k] += (V[lo, 0, k] * V[lo, 0, k] + V[lo, 1, k] * V[lo, 1, k] + V[lo, 2, k] * V[lo, 2, k]
+                           + V[lo, 3, k] * V[lo, 3, k])  # fmt: skip
         for k in range(6):
             rhs[k] = P[6, k] * ee1 + DP[6, k] * ee2 - acc[k]
         a = 0.0j
@@ -409,8 +410,9 @@ CORRECTOR_DONE = 1e-12
 def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_steps=1000, h_min=1e-9, target=1e-3):
     """Track ``starts (n, 8)``, solutions of ``F(z; par0) = 0``, to ``F(z; par1) = 0`` (``par (6, 7)`` complex).
 
-    Predictor: the Taylor polynomial of order :data:`ORDER` of ``z(tau)`` at the current point, its coefficients
-    from the corrector's last LU of ``F_z`` (:func:`_taylor`). Corrector: Newton (:func:`_correct`). Step control:
+    Predictor: the ``[ORDER - 1 / 1]`` Pade approximant (:func:`_pade`) of the Taylor series of order :data:`ORDER`
+    of ``z(tau)`` at the current point, its coefficients from the corrector's last LU of ``F_z``
+    (:func:`_taylor_t`). Corrector: Newton (:func:`_correct`). Step control:
     a step is accepted when the corrector converges while contracting; the next step is scaled by
     ``(target / first correction)^(1 / (ORDER + 1))`` within [0.5, 2]; a rejected step is halved. Writes the
     endpoints ``ends (n, 8)`` (Newton-polished at ``t = 1``), ``status (n,)`` (``TRACK_*``; ``TRACK_DIVERGED`` for a

@@ -247,3 +247,66 @@ def test_compiled_condition_estimates_and_point_comparison_match_numpy():
     hk.same_points(key, 1e-6, out)
     np.testing.assert_array_equal(out, np.max(np.abs(key[:, None] - key[None]), axis=-1) <= 1e-6)
     assert out[3, 7] and out.sum() == 12 + 2
+
+
+def _path_taylor(dpar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The order-ORDER Taylor coefficients at start solution 3 along ``S.par + tau dpar``, by the tracker's
+    (legs-innermost) recursion and by the reference one."""
+    S = start_system()
+    F, J = np.empty(8, dtype=np.complex128), np.empty((8, 8), dtype=np.complex128)
+    piv, rhs = np.empty(8, dtype=np.int64), np.empty(8, dtype=np.complex128)
+    hk._system(S.z[3], S.par, S.c, F, J)
+    hk._lu_factor(J, piv)
+    out = []
+    for fast in (True, False):
+        Z = np.zeros((hk.ORDER + 1, 8), dtype=np.complex128)
+        Z[0] = S.z[3]
+        if fast:
+            V = np.zeros((hk.ORDER + 1, 4, 6), dtype=np.complex128)
+            P, DP = np.ascontiguousarray(S.par.T), np.ascontiguousarray(dpar.T)
+            hk._taylor_t(Z, V, P, DP, J, piv, rhs, np.empty(6, dtype=np.complex128))
+        else:
+            hk._taylor(Z, np.zeros((hk.ORDER + 1, 6, 4), dtype=np.complex128), S.par.copy(), dpar, J, piv, rhs)
+        out.append(Z)
+    return out[0], out[1]
+
+
+def test_the_trackers_taylor_recursion_equals_the_reference_one():
+    rng = np.random.default_rng(2)
+    dpar = 0.3 * (rng.normal(size=(6, 7)) + 1j * rng.normal(size=(6, 7)))
+    fast, ref = _path_taylor(dpar)
+    assert np.max(np.abs(fast - ref) / np.abs(ref)) < 1e-12
+
+
+def test_the_pade_predictor_follows_the_path_to_order_seven_and_is_exact_for_one_pole():
+    S = start_system()
+    rng = np.random.default_rng(2)
+    dpar = 0.3 * (rng.normal(size=(6, 7)) + 1j * rng.normal(size=(6, 7)))
+    Z, _ = _path_taylor(dpar)
+    F, zp = np.empty(8, dtype=np.complex128), np.empty(8, dtype=np.complex128)
+    errors = []
+    for delta in (1e-2, 5e-3):
+        z = Z[0].copy()
+        hk.polish(z, S.par + delta * dpar, S.c, 20, F)  # the path's point at tau = delta
+        hk._pade(Z, complex(delta), zp)
+        errors.append(np.max(np.abs(zp - z)))
+    assert errors[0] < 1e-9 and errors[0] / errors[1] > 0.5 * 2 ** (hk.ORDER + 1)
+    # a polynomial of degree ORDER - 2 plus a / (1 - r delta) times delta^(ORDER - 1): reproduced exactly (the
+    # Taylor polynomial is not), and a zero leading coefficient falls back to the Taylor polynomial
+    a = rng.normal(size=8) + 1j * rng.normal(size=8)
+    r = 3.0 + 4.0j
+    P = np.zeros((hk.ORDER + 1, 8), dtype=np.complex128)
+    P[: hk.ORDER - 1] = rng.normal(size=(hk.ORDER - 1, 8))
+    P[hk.ORDER - 1], P[hk.ORDER] = a, a * r
+    P[hk.ORDER - 1, 0] = P[hk.ORDER, 0] = 0.0
+    delta = 0.05 - 0.1j
+    exact = sum(P[j] * delta**j for j in range(hk.ORDER - 1)) + a * delta ** (hk.ORDER - 1) / (1.0 - r * delta)
+    exact[0] = sum(P[j, 0] * delta**j for j in range(hk.ORDER + 1))
+    hk._pade(P, delta, zp)
+    np.testing.assert_allclose(zp, exact, rtol=1e-14, atol=0)
+
+
+@pytest.mark.parametrize("a", [3.0 - 4.0j, 1e-200 + 3e-201j, -2e200 + 1e199j, 1e-300j, 7.0 + 0j])
+def test_the_lu_reciprocal_pivot_is_the_reciprocal(a):
+    r = hk._recip(a)
+    assert abs(r * a - 1.0) < 1e-15
