@@ -32,10 +32,9 @@ import numpy as np
 from ._checks import as_array, require_design
 from .design import HexapodDesign
 from .errors import AssemblyModeError, InputError
-from .kinematics import check_pose_array, leg_lengths_and_jacobian, scaled_jacobian
+from .kinematics import check_pose_array, inverse_kinematics, leg_lengths_and_jacobian, scaled_jacobian
 from .rotations import exp_so3, rotation_matrix
 from .study_solver import GENERIC_SOLUTION_COUNT, check_architecture_once, solve_geometry
-from .workspace import workspace_margins
 
 #: Real solutions are polished until the leg-length residual is at most this [m].
 MODE_TOLERANCE = 1e-12
@@ -153,6 +152,22 @@ def _polish(design: HexapodDesign, b: np.ndarray, poses: np.ndarray, base_pose: 
     return np.max(np.abs(b - leg_lengths_and_jacobian(design, poses, base_pose)[0]), axis=-1)
 
 
+def _flags(design: HexapodDesign, poses: np.ndarray, base_pose: np.ndarray | None):
+    """Of the poses ``(K, 6)``: every leg within its stroke, every U-joint and spherical joint within its limit
+    (``(K,)`` bool each), the scaled ``cond(J_p)`` and the sign of the scaled ``det J_p`` ``(K,)``: the definitions
+    of :func:`hexapod_pin.workspace.workspace_margins` (a test holds them equal), from one inverse kinematics and
+    without its leg-clearance test, which the flags do not report."""
+    legs = inverse_kinematics(design, poses, base_pose)
+    stroke = np.minimum(legs.b - design.leg_length_min, design.leg_length_max - legs.b)
+    u = design.u_joint_limit - np.max(np.abs(legs.u_joint_angles), axis=-1)
+    s = design.spherical_joint_limit - legs.spherical_joint_angles
+    Js = scaled_jacobian(design, legs.J_p)
+    sv = np.linalg.svd(Js, compute_uv=False)
+    cond = sv[..., 0] / np.maximum(sv[..., -1], np.finfo(float).tiny)
+    joints = np.all(u >= 0.0, axis=-1) & np.all(s >= 0.0, axis=-1)
+    return np.all(stroke >= 0.0, axis=-1), joints, cond, np.sign(np.linalg.det(Js)).astype(int)
+
+
 def assembly_modes(
     design: HexapodDesign, b: object, base_pose: object | None = None, guess: object | None = None
 ) -> AssemblyModes:
@@ -194,14 +209,9 @@ def assembly_modes(
     L = design.characteristic_length
     if len(poses):
         residual = _polish(design, bb, poses, z)
-        rep = workspace_margins(design, poses, z)
-        Js = scaled_jacobian(design, leg_lengths_and_jacobian(design, poses, z)[1])
-        det_sign = np.sign(np.linalg.det(Js)).astype(int)
+        in_stroke, joints, cond, det_sign = _flags(design, poses, z)
         distance = se3_distance(poses, g, L) if g is not None else None
         order = np.argsort(distance, kind="stable") if g is not None else np.argsort(-poses[:, 2], kind="stable")
-        in_stroke = np.all(rep.stroke_margin >= 0.0, axis=-1)
-        joints = np.all(rep.u_joint_margin >= 0.0, axis=-1) & np.all(rep.spherical_joint_margin >= 0.0, axis=-1)
-        cond = rep.condition_number
         well = cond <= design.max_condition_number
         singular = sol.singular
     else:

@@ -310,3 +310,25 @@ def test_the_pade_predictor_follows_the_path_to_order_seven_and_is_exact_for_one
 def test_the_lu_reciprocal_pivot_is_the_reciprocal(a):
     r = hk._recip(a)
     assert abs(r * a - 1.0) < 1e-15
+
+
+def test_the_flags_are_the_workspace_limits(design, dietmaier):
+    from hexapod_pin.kinematics import leg_lengths_and_jacobian, scaled_jacobian
+    from hexapod_pin.workspace import workspace_margins
+
+    d, b, _ = dietmaier
+    cases = [(d, b, None), (design, inverse_kinematics(design, design.home_pose).b, None)]
+    base = np.array([0.02, -0.01, 0.03, 0.05, -0.02, 0.1])
+    cases.append((design, inverse_kinematics(design, design.home_pose + [0.03, 0, 0, 0, 0.1, 0], base).b, base))
+    mixed = 0
+    for dd, bb, z in cases:
+        m = assembly_modes(dd, bb, base_pose=z)
+        rep = workspace_margins(dd, m.poses, z)
+        np.testing.assert_array_equal(m.in_stroke, np.all(rep.stroke_margin >= 0.0, axis=-1))
+        joints = np.all(rep.u_joint_margin >= 0.0, axis=-1) & np.all(rep.spherical_joint_margin >= 0.0, axis=-1)
+        np.testing.assert_array_equal(m.in_joint_limits, joints)
+        np.testing.assert_allclose(m.condition_number, rep.condition_number, rtol=1e-12)
+        Js = scaled_jacobian(dd, leg_lengths_and_jacobian(dd, m.poses, z)[1])
+        np.testing.assert_array_equal(m.det_sign, np.sign(np.linalg.det(Js)).astype(int))
+        mixed += len(set(joints)) == 2
+    assert mixed >= 1  # some case has modes on both sides of the joint limits
