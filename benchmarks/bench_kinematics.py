@@ -132,7 +132,7 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
     reference's anchors perturbed by 5 cm) and the reference design, of its compiled path tracking alone, and of
     one Newton forward kinematics from the home pose, interleaved round by round per instance (side by side under
     the same load). Medians over the instances of each instance's median; the generic call's CPU time
-    (``process_time``) too, and the tracker's steps per path."""
+    (``process_time``, the median of ``repeats // 2`` calls per instance) too, and the tracker's steps per path."""
     import time
 
     from hexapod_pin import homotopy_kernel as hk
@@ -172,9 +172,12 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
         for name, v in t.items():
             per[name].append(float(np.median(v)))
         step_counts.append((steps.mean(), rejects.mean()))
-        c0 = time.process_time()
-        assembly_modes(generic, bg[k])
-        per["generic_cpu"].append(time.process_time() - c0)
+        cpu = []
+        for _ in range(max(1, repeats // 2)):
+            c0 = time.process_time()
+            assembly_modes(generic, bg[k])
+            cpu.append(time.process_time() - c0)
+        per["generic_cpu"].append(float(np.median(cpu)))
     out = {
         "instances": instances,
         "generic_ms_median": 1e3 * float(np.median(per["generic"])),
@@ -208,6 +211,9 @@ def tracker_step_profile(calls: int = 20000) -> dict:
     from hexapod_pin import homotopy_kernel as hk
     from hexapod_pin import study_solver as ss
 
+    if not hasattr(hk, "_taylor_t"):  # the kernel before the Pade predictor (to time it with this script)
+        return _tracker_step_profile_before(calls)
+
     @njit
     def loop(kind, z0, par, dpar, c, n):
         F, J = np.empty(8, np.complex128), np.empty((8, 8), np.complex128)
@@ -239,6 +245,49 @@ def tracker_step_profile(calls: int = 20000) -> dict:
     dpar = 0.3 * (np.random.default_rng(1).normal(size=(6, 7)) + 0j)
     out = {}
     for kind, name in enumerate(("taylor_us", "corrector_us", "system_lu_us", "pade_us")):
+        loop(kind, S.z[3], S.par, dpar, S.c, 10)
+        t = time.process_time()
+        loop(kind, S.z[3], S.par, dpar, S.c, calls)
+        out[name] = 1e6 * (time.process_time() - t) / calls
+    return out
+
+
+def _tracker_step_profile_before(calls: int) -> dict:
+    """:func:`tracker_step_profile` for the kernel before the Pade predictor (``_taylor`` with ``V (7, 6, 4)``)."""
+    import time
+
+    from numba import njit
+
+    from hexapod_pin import homotopy_kernel as hk
+    from hexapod_pin import study_solver as ss
+
+    @njit
+    def loop(kind, z0, par, dpar, c, n):
+        F, J = np.empty(8, np.complex128), np.empty((8, 8), np.complex128)
+        piv, rhs, dz, zp = np.empty(8, np.int64), np.empty(8, np.complex128), np.empty(8, np.complex128), z0.copy()
+        Z, V = np.empty((hk.ORDER + 1, 8), np.complex128), np.empty((hk.ORDER + 1, 6, 4), np.complex128)
+        hk._system(z0, par, c, F, J)
+        hk._lu_factor(J, piv)
+        Z[0] = z0
+        acc = 0.0
+        for _ in range(n):
+            if kind == 0:
+                hk._taylor(Z, V, par, dpar, J, piv, rhs)
+                acc += Z[3, 0].real
+            elif kind == 1:
+                zp[:] = z0
+                zp[0] += 1e-4
+                acc += hk._correct(zp, par, c, F, J, piv, rhs, dz, 2.0)
+            else:
+                hk._system(z0, par, c, F, J)
+                hk._lu_factor(J, piv)
+                acc += J[7, 7].real
+        return acc
+
+    S = ss.start_system()
+    dpar = 0.3 * (np.random.default_rng(1).normal(size=(6, 7)) + 0j)
+    out = {"pade_us": float("nan")}
+    for kind, name in enumerate(("taylor_us", "corrector_us", "system_lu_us")):
         loop(kind, S.z[3], S.par, dpar, S.c, 10)
         t = time.process_time()
         loop(kind, S.z[3], S.par, dpar, S.c, calls)

@@ -55,7 +55,7 @@ def sorted_gammas(gammas: np.ndarray) -> np.ndarray:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=2026)
-    ap.add_argument("--quiet-loops", type=int, default=10)
+    ap.add_argument("--quiet-loops", type=int, default=5)
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
