@@ -336,6 +336,8 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
         rhs[6] = -a
         rhs[7] = 0.0
         _lu_apply(LU, piv, rhs, Z[j])
+        if j == ORDER:  # V[ORDER] is never read
+            break
         e0, e1, e2, e3 = Z[j, 0], Z[j, 1], Z[j, 2], Z[j, 3]
         g0, g1, g2, g3 = Z[j, 4], Z[j, 5], Z[j, 6], Z[j, 7]
         for k in range(6):
