@@ -25,11 +25,11 @@ import numpy as np
 from _common import RESULTS, machine_info
 
 from hexapod_pin import HexapodDesign, assembly_modes, forward_kinematics, inverse_kinematics
-from hexapod_pin.assembly_modes import se3_distance
 from hexapod_pin.atomic_io import atomic_write
 from hexapod_pin.errors import HexapodError
-from hexapod_pin.study_solver import StartSystem, pose_from_study, solve_geometry
-from hexapod_pin.workspace import workspace_margins
+from hexapod_pin.kinematics.assembly_modes import se3_distance
+from hexapod_pin.kinematics.study_solver import StartSystem, pose_from_study, solve_geometry
+from hexapod_pin.kinematics.workspace import workspace_margins
 
 ALT_START = Path(__file__).resolve().parent / "data" / "start_system_66_alt.npz"
 

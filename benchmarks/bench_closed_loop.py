@@ -3,7 +3,7 @@
 Run: ``python benchmarks/bench_closed_loop.py [--duration 2] [--repeats 3] [--full] [--out DIR]``.
 Target (issue): at least 10 x faster than real time.
 
-Two measurements per study, with the studies' own settings (``hexapod_pin.studies.StudyConfig``: eq. (7) with the
+Two measurements per study, with the studies' own settings (``hexapod_pin.studies.paper.StudyConfig``: eq. (7) with the
 reduced internal model, one sample of delay, the plant's reduced formulation with RK4 at the control period):
 
 - controlled: ``--duration`` seconds under control from the start (no clamped phase), the median of
@@ -21,7 +21,7 @@ from pathlib import Path
 
 from _common import RESULTS, profile_table, write_report
 
-from hexapod_pin.studies import StudyConfig, run_study
+from hexapod_pin.studies.paper import StudyConfig, run_study
 
 TARGET_REAL_TIME_FACTOR = 10.0
 

@@ -3,7 +3,8 @@
 Run: ``python benchmarks/bench_control.py [--repeats 200] [--out DIR]``.
 Target (issue): the eq. (7) step with the full model at most 20 x one ``pin.rnea`` on the same model.
 The step's right-hand side ``M A + M_B A_B + G + g`` is one tree inverse dynamics (one ``rnea``), see
-``hexapod_pin.control``; the rest is compiled (``hexapod_pin.tree_kernel``, ``hexapod_pin.loop_kernel``).
+``hexapod_pin.control.controllers``; the rest is compiled (``hexapod_pin._kernels.tree``,
+``hexapod_pin._kernels.loop``).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import pinocchio as pin
 from _common import RESULTS, median_time, write_report
 
 from hexapod_pin import HexapodDesign
-from hexapod_pin.control import InternalModel, Measurement, Reference, StabilizationTracking
+from hexapod_pin.control.controllers import InternalModel, Measurement, Reference, StabilizationTracking
 
 TARGET_RATIO = 20.0
 

@@ -22,8 +22,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import RESULTS, interleaved_times, profile_table, write_report
 
-from hexapod_pin import HexapodDesign, HexapodModel, newton_euler
-from hexapod_pin import dynamics as pin_dynamics
+from hexapod_pin import HexapodDesign, HexapodModel
+from hexapod_pin.dynamics import newton_euler
+from hexapod_pin.dynamics import platform as pin_dynamics
 
 FIELDS = ("F", "M", "M_B", "G", "g")
 TARGET_SPEEDUP = 3.0

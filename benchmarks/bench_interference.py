@@ -23,10 +23,16 @@ from _common import RESULTS, interleaved_times, write_report
 
 from hexapod_pin import HexapodDesign
 from hexapod_pin._checks import LIMIT_TOLERANCE
-from hexapod_pin.collision import PinocchioClearance
-from hexapod_pin.interference import clearances_batch, leg_clearances
-from hexapod_pin.kinematics import inverse_kinematics
-from hexapod_pin.workspace import LIMITS, orientation_workspace, position_workspace, smallest_margins, workspace_margins
+from hexapod_pin.kinematics.interference import clearances_batch, leg_clearances
+from hexapod_pin.kinematics.inverse import inverse_kinematics
+from hexapod_pin.kinematics.workspace import (
+    LIMITS,
+    orientation_workspace,
+    position_workspace,
+    smallest_margins,
+    workspace_margins,
+)
+from hexapod_pin.model.collision import PinocchioClearance
 
 
 def poses(design: HexapodDesign, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

@@ -135,8 +135,8 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
     (``process_time``, the median of ``repeats // 2`` calls per instance) too, and the tracker's steps per path."""
     import time
 
-    from hexapod_pin import homotopy_kernel as hk
-    from hexapod_pin import study_solver as ss
+    from hexapod_pin._kernels import homotopy as hk
+    from hexapod_pin.kinematics import study_solver as ss
 
     rng = np.random.default_rng(14)
     generic = d.replace(
@@ -208,8 +208,8 @@ def tracker_step_profile(calls: int = 20000) -> dict:
 
     from numba import njit
 
-    from hexapod_pin import homotopy_kernel as hk
-    from hexapod_pin import study_solver as ss
+    from hexapod_pin._kernels import homotopy as hk
+    from hexapod_pin.kinematics import study_solver as ss
 
     if not hasattr(hk, "_taylor_t"):  # the kernel before the Pade predictor (to time it with this script)
         return _tracker_step_profile_before(calls)
@@ -258,8 +258,8 @@ def _tracker_step_profile_before(calls: int) -> dict:
 
     from numba import njit
 
-    from hexapod_pin import homotopy_kernel as hk
-    from hexapod_pin import study_solver as ss
+    from hexapod_pin._kernels import homotopy as hk
+    from hexapod_pin.kinematics import study_solver as ss
 
     @njit
     def loop(kind, z0, par, dpar, c, n):

@@ -8,7 +8,7 @@ Our plant (exact helical spindle model, fixed base at rest) in both formulations
 the default ``formulation="reduced"`` (the loop closures solved exactly in closed form at every evaluation: a
 compiled tree state, one ``pin.crba``, one ``pin.rnea`` and the compiled platform rates) and
 ``formulation="tree"`` (the tree's Baumgarte-stabilised KKT solve), against ``mujoco.mj_step`` on
-:func:`hexapod_pin.mjcf.mujoco_model` with the same ``dt`` (stiff: ``solref = 2 dt``, critically damped, maximum
+:func:`hexapod_pin.model.mjcf.mujoco_model` with the same ``dt`` (stiff: ``solref = 2 dt``, critically damped, maximum
 impedance; and MuJoCo's defaults).
 
 (a) Step time, side by side in the same process: ``Plant(design, dt, integrator="euler").step(q, v, t, u, base)``
@@ -56,12 +56,13 @@ import scipy
 from scipy.integrate import solve_ivp
 
 import hexapod_pin
-from hexapod_pin import FixedPose, HexapodDesign, HexapodModel, Plant, forward_dynamics, inverse_dynamics, mjcf
+from hexapod_pin import FixedPose, HexapodDesign, HexapodModel, Plant, forward_dynamics, inverse_dynamics
+from hexapod_pin._kernels.loop import RK_X, rk_begin, rk_end, rk_rates, tree_state_rk
 from hexapod_pin.atomic_io import atomic_write, json_text
-from hexapod_pin.kinematics import inverse_kinematics
-from hexapod_pin.loop_kernel import RK_X, rk_begin, rk_end, rk_rates, tree_state_rk
+from hexapod_pin.kinematics.inverse import inverse_kinematics
+from hexapod_pin.model import mjcf
 from hexapod_pin.rotations import omega_to_angle_rates, rotation_matrix
-from hexapod_pin.simulation import MAX_BAUMGARTE_STEP
+from hexapod_pin.simulation.closed_loop import MAX_BAUMGARTE_STEP
 
 #: Leg spring-damper of the accuracy trajectory: about 3 Hz and 10 % damping with ~30 kg per leg.
 LEG_STIFFNESS = 1.0e4  # [N/m]
@@ -394,7 +395,8 @@ def breakdown(design: HexapodDesign, dt: float, exc: Excitation, calls: int, rep
 
 def profile_plant(design: HexapodDesign, dt: float, steps: int, exc: Excitation, top: int = 12) -> dict:
     """cProfile of ``steps`` consecutive reduced semi-implicit Euler ``Plant.step`` calls: the top self times, the
-    calls per step of every function, and the cumulative time per step of those of :mod:`hexapod_pin.simulation`."""
+    calls per step of every function, and the cumulative time per step of those of
+    :mod:`hexapod_pin.simulation.closed_loop`."""
     plant = Plant(design, dt=dt, integrator="euler")
     base = FixedPose(np.zeros(6))
     plant.prepare_base(base, dt * (steps + 2))

@@ -2,8 +2,8 @@
 
 Side by side in one run, medians of interleaved rounds:
 
-1. In one process (one core): the one-case-at-a-time loop (:func:`hexapod_pin.studies.run_study` per case) against
-   the lockstep batch (:func:`hexapod_pin.batch_studies.run_study_batch`) on the same ``--batch`` cases (other
+1. In one process (one core): the one-case-at-a-time loop (:func:`hexapod_pin.studies.paper.run_study` per case) against
+   the lockstep batch (:func:`hexapod_pin.studies.batch.run_study_batch`) on the same ``--batch`` cases (other
    noise seeds, one design and settings).
 2. Sweeps (:func:`hexapod_pin.sweeps.run_sweep`) on a local Dask cluster of 1 and of 2 worker processes with one
    thread each: the engine's lockstep batches of 8 (``batch_size=8``) and one case per task (``batch_size=1``);
@@ -36,9 +36,9 @@ TARGET_PER_CORE, TARGET_BATCH_RATIO, TARGET_SCALING = 25.0, 2.5, 1.7
 def in_process(duration: float, batch: int, repeats: int) -> dict:
     """The one-case loop and the lockstep batch on the same cases, interleaved rounds (one core)."""
     from hexapod_pin import HexapodDesign
-    from hexapod_pin.batch_studies import run_study_batch
-    from hexapod_pin.simulation import Plant
-    from hexapod_pin.studies import StudyConfig, run_study, study_internal_model
+    from hexapod_pin.simulation.closed_loop import Plant
+    from hexapod_pin.studies.batch import run_study_batch
+    from hexapod_pin.studies.paper import StudyConfig, run_study, study_internal_model
 
     design = HexapodDesign.default()
     configs = [StudyConfig(duration=duration, clamp_until=0.0, settle=0.25 * duration, seed=s)
@@ -48,7 +48,7 @@ def in_process(duration: float, batch: int, repeats: int) -> dict:
     one = [run_study(c, design, plant=plant, internal=internal) for c in configs[:1]]
     both = run_study_batch(configs[:1], design, plant=plant, internal=internal)
     assert np.array_equal(one[0][0].pose, both[0][0].pose)  # the same numbers (the tests check every array)
-    import hexapod_pin.batch_simulation as bs
+    import hexapod_pin.simulation.batch as bs
 
     def batch_run(parallel: bool):
         bs.RNEA_IN_PARALLEL = parallel
@@ -94,13 +94,13 @@ def breakdown(batch: int, repeats: int = 5, number: int = 200) -> dict:
     import pinocchio as pin
 
     from hexapod_pin import HexapodDesign
-    from hexapod_pin.batch_kernel import end_batch, observe_batch, rates_batch
-    from hexapod_pin.batch_simulation import _Batch
-    from hexapod_pin.control import StabilizationTracking
-    from hexapod_pin.reference_design import BASE_PLATE_RADIUS
-    from hexapod_pin.simulation import Plant
-    from hexapod_pin.studies import StudyConfig, base_motion, study_internal_model
-    from hexapod_pin.trajectories import FixedPose
+    from hexapod_pin._kernels.batch import end_batch, observe_batch, rates_batch
+    from hexapod_pin.control.controllers import StabilizationTracking
+    from hexapod_pin.design.reference import BASE_PLATE_RADIUS
+    from hexapod_pin.simulation.batch import _Batch
+    from hexapod_pin.simulation.closed_loop import Plant
+    from hexapod_pin.simulation.trajectories import FixedPose
+    from hexapod_pin.studies.paper import StudyConfig, base_motion, study_internal_model
 
     d = HexapodDesign.default()
     p = Plant(d, dt=1e-3)

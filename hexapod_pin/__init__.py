@@ -1,10 +1,12 @@
 """hexapod_pin: kinematics, dynamics and control of Gough-Stewart platforms, built on Pinocchio."""
 
 # First: run as a command, Ctrl-C during the (slow) imports below exits 130 with one line, no traceback.
-from . import _entry  # noqa: F401
+from . import (
+    _entry,  # noqa: F401
+    _moved,
+)
 from ._version import __version__ as __version__
-from .assembly_modes import AssemblyModes, assembly_modes
-from .control import (
+from .control.controllers import (
     ComputedTorque,
     Controller,
     IdealStabilization,
@@ -15,9 +17,10 @@ from .control import (
     StabilizationTracking,
     pd_gains,
 )
-from .design import HexapodDesign, RigidBody
-from .design_io import load_design, save_design
-from .dynamics import DynamicsResult, forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics
+from .control.sensors import ImuSensors, PredictiveSensors
+from .design.files import load_design, save_design
+from .design.hexapod import HexapodDesign, RigidBody
+from .dynamics.platform import DynamicsResult, forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics
 from .errors import (
     AssemblyModeError,
     ConvergenceError,
@@ -29,8 +32,9 @@ from .errors import (
     SingularityError,
     WorkspaceError,
 )
-from .forward_kinematics import ForwardKinematicsResult, forward_kinematics
-from .kinematics import (
+from .kinematics.assembly_modes import AssemblyModes, assembly_modes
+from .kinematics.forward import ForwardKinematicsResult, forward_kinematics
+from .kinematics.inverse import (
     LegKinematics,
     base_jacobian,
     inverse_kinematics,
@@ -38,13 +42,14 @@ from .kinematics import (
     leg_velocities,
     platform_jacobian,
 )
-from .model import HexapodModel, build_model
+from .kinematics.singularity import SingularityReport, singularity_measures
+from .kinematics.workspace import LegInterferenceError, WorkspaceReport, check_pose, workspace_margins
+from .model.hexapod_model import HexapodModel, build_model
 from .rotations import cardan_angles, rotation_matrix
-from .sensors import ImuSensors, PredictiveSensors
-from .simulation import Plant, SimulationResult, simulate
-from .singularity import SingularityReport, singularity_measures
-from .trajectories import BandLimitedNoise, Circle, FixedPose, Motion, MotionSample, Sinusoid
-from .workspace import LegInterferenceError, WorkspaceReport, check_pose, workspace_margins
+from .simulation.closed_loop import Plant, SimulationResult, simulate
+from .simulation.trajectories import BandLimitedNoise, Circle, FixedPose, Motion, MotionSample, Sinusoid
+
+_moved.install()  # the flat layout's module paths, with a DeprecationWarning
 
 __all__ = [
     "AssemblyModeError",

@@ -16,9 +16,9 @@ import numpy as np
 
 from . import HexapodDesign, forward_kinematics, inverse_kinematics, platform_jacobian
 from ._entry import EXIT_CHECK_FAILED, ArgumentParser, run_entry, say
-from .design_io import load_design
-from .singularity import singularity_measures
-from .workspace import workspace_margins
+from .design.files import load_design
+from .kinematics.singularity import singularity_measures
+from .kinematics.workspace import workspace_margins
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -62,7 +62,7 @@ def _main(argv: Sequence[str] | None) -> int:
 
 
 def _short_study(design: HexapodDesign, duration: float) -> int:
-    from .studies import PAPER, StudyConfig, run_study
+    from .studies.paper import PAPER, StudyConfig, run_study
 
     config = StudyConfig(
         study="isolation",

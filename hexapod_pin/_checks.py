@@ -29,11 +29,11 @@ from ._numbers import (  # noqa: F401  (re-exported: the shared checks' public n
     as_array,
     as_scalar,
 )
-from .design import HexapodDesign
+from .design.hexapod import HexapodDesign
 from .errors import InputError, InputTypeError
 
 #: Round-off allowance of every limit check, relative to the limit's range: a value is within a limit while its
-#: normalised margin (:class:`~hexapod_pin.workspace.WorkspaceReport`: 1 mid-range, 0 on the limit) is
+#: normalised margin (:class:`~hexapod_pin.kinematics.workspace.WorkspaceReport`: 1 mid-range, 0 on the limit) is
 #: ``>= -LIMIT_TOLERANCE``. For the stroke that is ``LIMIT_TOLERANCE`` times the half stroke (1.6e-10 m for the
 #: reference design), far above the round-off of the kinematics (1e-15 m) and the forward kinematics' default
 #: tolerance (1e-12 m), far below anything physical.
@@ -90,7 +90,7 @@ def broadcast_batch(names: tuple[str, ...], arrays: tuple[np.ndarray, ...], tail
 
 
 def require_design(design: object, name: str = "design") -> None:
-    """Raise :class:`InputTypeError` unless ``design`` is a :class:`~hexapod_pin.design.HexapodDesign`."""
+    """Raise :class:`InputTypeError` unless ``design`` is a :class:`~hexapod_pin.design.hexapod.HexapodDesign`."""
     if not isinstance(design, HexapodDesign):
         raise InputTypeError(f"{name}: expected a HexapodDesign, got {type(design).__name__} {design!r:.60}")
 

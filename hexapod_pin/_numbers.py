@@ -1,6 +1,6 @@
 """Primitive number checks (no package imports beyond the errors): finite, bounded values of the right type.
 
-Split from :mod:`hexapod_pin._checks` so that :mod:`hexapod_pin.design` can use them (``_checks`` imports the
+Split from :mod:`hexapod_pin._checks` so that :mod:`hexapod_pin.design.hexapod` can use them (``_checks`` imports the
 design); every name here stays importable from ``_checks``.
 """
 

@@ -20,8 +20,8 @@ import numpy as np
 
 from ._entry import PROG, ArgumentParser, run_entry
 from .atomic_io import save_figure
-from .design import HexapodDesign
-from .design_io import load_design
+from .design.files import load_design
+from .design.hexapod import HexapodDesign
 from .errors import HexapodError, InputError
 
 #: Largest ``--resolution`` of a workspace map: 1001 x 1001 points (about 1.7 kB per point at the peak: 1.7 GB).
@@ -56,7 +56,7 @@ def _print_json(obj: dict) -> None:
 
 
 def cmd_urdf(args: argparse.Namespace) -> int:
-    from .urdf import write_urdf
+    from .description.urdf import write_urdf
 
     path = write_urdf(_design(args), args.output, moving_base=args.moving_base)
     print(f"wrote {path}")
@@ -64,8 +64,8 @@ def cmd_urdf(args: argparse.Namespace) -> int:
 
 
 def cmd_ik(args: argparse.Namespace) -> int:
-    from .kinematics import inverse_kinematics
-    from .workspace import workspace_margins
+    from .kinematics.inverse import inverse_kinematics
+    from .kinematics.workspace import workspace_margins
 
     d = _design(args)
     pose = _pose(args.pose, args.deg)
@@ -91,7 +91,7 @@ def cmd_ik(args: argparse.Namespace) -> int:
 
 
 def cmd_fk(args: argparse.Namespace) -> int:
-    from .forward_kinematics import forward_kinematics
+    from .kinematics.forward import forward_kinematics
 
     d = _design(args)
     base = _pose(args.base_pose, args.deg) if args.base_pose else None
@@ -111,7 +111,7 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
 def _fk_all(args: argparse.Namespace, d: HexapodDesign, base: np.ndarray | None) -> int:
     """``fk --all``: every real assembly mode of the leg lengths (no limit applied; the flags report them)."""
-    from .assembly_modes import assembly_modes
+    from .kinematics.assembly_modes import assembly_modes
 
     if args.allow_mode_change:
         raise InputError("--allow-mode-change: has no effect with --all (every assembly mode is listed)")
@@ -154,7 +154,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     from matplotlib.colors import ListedColormap
     from matplotlib.figure import Figure  # no pyplot: no backend switch, safe inside notebooks
 
-    from .workspace import LIMITS, orientation_workspace, position_workspace
+    from .kinematics.workspace import LIMITS, orientation_workspace, position_workspace
 
     n = args.resolution
     if not 2 <= n <= MAX_RESOLUTION:  # before anything is allocated: n**2 poses with their margins
@@ -200,7 +200,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace, rest: list[str]) -> int:
-    from .study_command import _main as studies_main
+    from .studies.command import _main as studies_main
 
     argv = [args.study, *rest]
     if args.design:
@@ -212,7 +212,7 @@ def _read_result(path: Path):
     """A study's result for ``--result``: its ``data.npz`` (or the study folder), checked against the folder's
     manifest (every file it lists present and unchanged) before it is read."""
     from .atomic_io import check_folder
-    from .simulation import SimulationResult
+    from .simulation.closed_loop import SimulationResult
 
     if path.is_dir():
         path = path / "data.npz"
@@ -269,7 +269,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 PASSTHROUGH = {
     "identify": "hexapod_pin.identification.__main__",
     "estimate": "hexapod_pin.estimation.__main__",
-    "frequency-response": "hexapod_pin.frequency_response",
+    "frequency-response": "hexapod_pin.studies.frequency_response",
     "envelope": "hexapod_pin.sweeps.envelope",
     "robustness": "hexapod_pin.sweeps.robustness",
     "design-search": "hexapod_pin.sweeps.design_search",

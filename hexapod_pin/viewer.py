@@ -1,7 +1,7 @@
 """A headless 3D viewer of the hexapod in the browser: meshcat, fed by Pinocchio's ``MeshcatVisualizer``.
 
-The scene is the visual geometry of the generated URDF (:func:`hexapod_pin.urdf.urdf_string`, moving base): the
-base disk, per leg a U-joint sphere, the motor, the spindle, the cylinder and its spherical-joint sphere, the
+The scene is the visual geometry of the generated URDF (:func:`hexapod_pin.description.urdf.urdf_string`, moving base):
+the base disk, per leg a U-joint sphere, the motor, the spindle, the cylinder and its spherical-joint sphere, the
 platform disk and the payload box, in the URDF's materials. meshcat's world frame is {I} (``z`` up).
 
 Scene paths (under meshcat's root ``/meshcat``):
@@ -17,7 +17,7 @@ next free port) and prints its URL; it needs no display and opens no browser unl
 ``zmq_url`` to use a ``meshcat-server`` that is already running instead. A page opened on :attr:`url` shows the
 live scene; :meth:`HexapodViewer.export_html` writes a self-contained static page (the three.js viewer and the
 scene in one file) of the current scene, or of an animation of a
-:class:`~hexapod_pin.simulation.SimulationResult` on its own time base.
+:class:`~hexapod_pin.simulation.closed_loop.SimulationResult` on its own time base.
 """
 
 from __future__ import annotations
@@ -39,11 +39,11 @@ from meshcat.commands import SetAnimation
 from pinocchio.visualize import MeshcatVisualizer
 
 from ._checks import as_array, as_positive
-from .design import HexapodDesign
+from .description.urdf import urdf_string
+from .design.hexapod import HexapodDesign
 from .errors import InputError
-from .model import HexapodModel
+from .model.hexapod_model import HexapodModel
 from .rotations import rotation_matrix
-from .urdf import urdf_string
 
 #: meshcat node of the robot (Pinocchio's ``rootNodeName``).
 ROBOT_NODE = "pinocchio"
@@ -99,8 +99,8 @@ class HexapodViewer:
             127.0.0.1 (closed by :meth:`close`).
 
     Attributes:
-        design: the design shown; hexapod: its :class:`~hexapod_pin.model.HexapodModel` (mimic spindles, moving
-            base); viz: Pinocchio's ``MeshcatVisualizer`` (``viz.visual_model``, ``viz.visual_data.oMg``);
+        design: the design shown; hexapod: its :class:`~hexapod_pin.model.hexapod_model.HexapodModel` (mimic spindles,
+            moving base); viz: Pinocchio's ``MeshcatVisualizer`` (``viz.visual_model``, ``viz.visual_data.oMg``);
             viewer: the ``meshcat.Visualizer``; url: the web address of the live page.
     """
 
@@ -241,7 +241,7 @@ class HexapodViewer:
 
     # ------------------------------------------------------------------ animations
     def animate(self, result: Any, speed: float = 1.0, frame_rate: float = 30.0, path: bool = True) -> None:
-        """Play a :class:`~hexapod_pin.simulation.SimulationResult` in the live scene on its own time base.
+        """Play a :class:`~hexapod_pin.simulation.closed_loop.SimulationResult` in the live scene on its own time base.
 
         The wall-clock duration is ``(t[-1] - t[0]) / speed``: each displayed frame shows the state interpolated at
         the current simulated time (frames are dropped if the scene cannot keep up with ``frame_rate``). With

@@ -23,12 +23,12 @@ from pathlib import Path
 import numpy as np
 
 from hexapod_pin.atomic_io import atomic_write, json_text, save_figure
-from hexapod_pin.design import HexapodDesign
+from hexapod_pin.control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG
+from hexapod_pin.design.hexapod import HexapodDesign
+from hexapod_pin.design.reference import BASE_PLATE_RADIUS
 from hexapod_pin.estimation import EstimatorSensors, StateEstimator
-from hexapod_pin.ladder import RUNGS, STUDY_DEFAULTS
-from hexapod_pin.reference_design import BASE_PLATE_RADIUS
-from hexapod_pin.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG
-from hexapod_pin.studies import StudyConfig, base_motion, run_study
+from hexapod_pin.studies.ladder import RUNGS, STUDY_DEFAULTS
+from hexapod_pin.studies.paper import StudyConfig, base_motion, run_study
 
 RUNG = "4e IMU + estimator"
 GRID = [0.1, 0.215, 0.464, 1.0, 2.15, 4.64, 10.0]

@@ -11,11 +11,11 @@ import time
 
 import numpy as np
 
-from hexapod_pin.control import Measurement
-from hexapod_pin.design import HexapodDesign
+from hexapod_pin.control.controllers import Measurement
+from hexapod_pin.control.sensors import ImuSensors
+from hexapod_pin.design.hexapod import HexapodDesign
 from hexapod_pin.estimation import EstimatorSensors
-from hexapod_pin.sensors import ImuSensors
-from hexapod_pin.trajectories import BandLimitedNoise
+from hexapod_pin.simulation.trajectories import BandLimitedNoise
 
 
 def main() -> None:

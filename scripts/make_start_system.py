@@ -3,7 +3,7 @@
 Method (monodromy): draw random complex anchors, a random complex Study point ``z0`` on the Study quadric and
 the patch, and choose the squared leg lengths so that ``z0`` solves the instance ``p0``. Then loop
 ``p0 -> p1 -> p2 -> p0`` through two fresh random complex instances, tracking every known solution
-(:func:`hexapod_pin.homotopy_kernel.track_paths`); the loop's permutation of the solutions brings new ones.
+(:func:`hexapod_pin._kernels.homotopy.track_paths`); the loop's permutation of the solutions brings new ones.
 Stop when 40 are known and ``--quiet-loops`` further loops brought none. Then check: every solution is a
 nonsingular root, and a total of 40 agrees with the theory (Wampler 1996; Raghavan 1993).
 
@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hexapod_pin import homotopy_kernel as hk
-from hexapod_pin.study_solver import DISTINCT_TOL, _projective_key, _rcond, leg_parameters
+from hexapod_pin._kernels import homotopy as hk
+from hexapod_pin.kinematics.study_solver import DISTINCT_TOL, _projective_key, _rcond, leg_parameters
 
 OUT = Path(__file__).resolve().parents[1] / "hexapod_pin" / "data" / "start_system_66.npz"
 

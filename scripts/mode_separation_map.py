@@ -17,8 +17,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from hexapod_pin import HexapodDesign
-from hexapod_pin.assembly_modes import mode_separation
-from hexapod_pin.workspace import workspace_margins
+from hexapod_pin.kinematics.assembly_modes import mode_separation
+from hexapod_pin.kinematics.workspace import workspace_margins
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "images" / "mode_separation.png"
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hexapod_pin import HexapodDesign
-from hexapod_pin.workspace import workspace_margins
+from hexapod_pin.kinematics.workspace import workspace_margins
 
 #: Box around the home pose from which workspace poses are drawn: +-[m, m, m, rad, rad, rad].
 POSE_BOX = np.array([0.15, 0.15, 0.12, 0.3, 0.3, 0.45])

@@ -21,16 +21,21 @@ from hexapod_pin import (
     forward_kinematics,
     inverse_kinematics,
 )
-from hexapod_pin import homotopy_kernel as hk
-from hexapod_pin.assembly_modes import MODE_TOLERANCE, mode_separation, nearest_other_mode_distance, se3_distance
-from hexapod_pin.rotations import cardan_angles, rotation_matrix
-from hexapod_pin.study_solver import (
+from hexapod_pin._kernels import homotopy as hk
+from hexapod_pin.kinematics.assembly_modes import (
+    MODE_TOLERANCE,
+    mode_separation,
+    nearest_other_mode_distance,
+    se3_distance,
+)
+from hexapod_pin.kinematics.study_solver import (
     GENERIC_SOLUTION_COUNT,
     _distinct,
     check_architecture,
     solve_geometry,
     start_system,
 )
+from hexapod_pin.rotations import cardan_angles, rotation_matrix
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -195,7 +200,7 @@ def test_the_stored_start_system_solves_its_instance():
 
 
 def test_study_coordinates_round_trip():
-    from hexapod_pin.study_solver import pose_from_study, study_from_pose
+    from hexapod_pin.kinematics.study_solver import pose_from_study, study_from_pose
 
     R = rotation_matrix(np.array([0.3, -0.2, 1.1]))
     t = np.array([0.1, -0.4, 0.8])
@@ -313,8 +318,8 @@ def test_the_lu_reciprocal_pivot_is_the_reciprocal(a):
 
 
 def test_the_flags_are_the_workspace_limits(design, dietmaier):
-    from hexapod_pin.kinematics import leg_lengths_and_jacobian, scaled_jacobian
-    from hexapod_pin.workspace import workspace_margins
+    from hexapod_pin.kinematics.inverse import leg_lengths_and_jacobian, scaled_jacobian
+    from hexapod_pin.kinematics.workspace import workspace_margins
 
     d, b, _ = dietmaier
     cases = [(d, b, None), (design, inverse_kinematics(design, design.home_pose).b, None)]

@@ -18,21 +18,27 @@ from hexapod_pin import (
     WorkspaceError,
 )
 from hexapod_pin._checks import LIMIT_TOLERANCE, MAX_MAGNITUDE, as_array, as_count, as_scalar
-from hexapod_pin.control import Controller, InternalModel, StabilizationTracking
-from hexapod_pin.design import DesignError
-from hexapod_pin.dynamics import forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics
-from hexapod_pin.forward_kinematics import forward_kinematics
-from hexapod_pin.kinematics import (
+from hexapod_pin.control.controllers import Controller, InternalModel, StabilizationTracking
+from hexapod_pin.design.hexapod import DesignError
+from hexapod_pin.dynamics.platform import forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics
+from hexapod_pin.kinematics.forward import forward_kinematics
+from hexapod_pin.kinematics.inverse import (
     base_jacobian,
     inverse_kinematics,
     leg_lengths_and_jacobian,
     leg_velocities,
     platform_jacobian,
 )
-from hexapod_pin.simulation import Plant, simulate
-from hexapod_pin.singularity import singularity_measures
-from hexapod_pin.trajectories import FixedPose
-from hexapod_pin.workspace import check_leg_lengths, check_pose, limit_bounds, require_in_workspace, workspace_margins
+from hexapod_pin.kinematics.singularity import singularity_measures
+from hexapod_pin.kinematics.workspace import (
+    check_leg_lengths,
+    check_pose,
+    limit_bounds,
+    require_in_workspace,
+    workspace_margins,
+)
+from hexapod_pin.simulation.closed_loop import Plant, simulate
+from hexapod_pin.simulation.trajectories import FixedPose
 
 
 # ---------------------------------------------------------------------------------------------- zero-length legs
@@ -365,9 +371,9 @@ def test_clipped_samples_are_counted_per_leg_in_events_info_and_metrics(design, 
 def test_simulation_error_lives_with_the_other_errors():
     import hexapod_pin
     import hexapod_pin.errors
-    import hexapod_pin.simulation
+    import hexapod_pin.simulation.closed_loop
 
-    assert hexapod_pin.simulation.SimulationError is hexapod_pin.errors.SimulationError
+    assert hexapod_pin.simulation.closed_loop.SimulationError is hexapod_pin.errors.SimulationError
     assert "SimulationError" in hexapod_pin.__all__ and hexapod_pin.SimulationError is SimulationError
     assert issubclass(SimulationError, RuntimeError) and issubclass(SimulationError, HexapodError)
 

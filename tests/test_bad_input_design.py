@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import hexapod_pin as hp
-from hexapod_pin.design import MASS_RANGE, MAX_INERTIA, MAX_LENGTH
+from hexapod_pin.design.hexapod import MASS_RANGE, MAX_INERTIA, MAX_LENGTH
 from hexapod_pin.errors import DesignError, InputTypeError, OutputFileError, ResultFileError
 
 D = hp.HexapodDesign.default()

@@ -12,7 +12,7 @@ import pytest
 
 import hexapod_pin as hp
 from hexapod_pin._checks import as_scalar
-from hexapod_pin.control import InternalModel
+from hexapod_pin.control.controllers import InternalModel
 from hexapod_pin.errors import DesignError, InputError, InputTypeError
 
 BIG = 10**400  # an integer beyond the float range

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from hexapod_pin import HexapodDesign
-from hexapod_pin.batch_simulation import DropOut, simulate_batch
-from hexapod_pin.batch_studies import batch_key, run_study_batch
-from hexapod_pin.control import Controller, StabilizationTracking, pd_gains
+from hexapod_pin.control.controllers import Controller, StabilizationTracking, pd_gains
+from hexapod_pin.design.reference import BASE_PLATE_RADIUS
 from hexapod_pin.errors import InputError, InputTypeError
-from hexapod_pin.reference_design import BASE_PLATE_RADIUS
-from hexapod_pin.simulation import Plant, SimulationResult, simulate
-from hexapod_pin.studies import StudyConfig, base_motion, run_study, study_internal_model
-from hexapod_pin.trajectories import Circle, FixedPose, Sinusoid
+from hexapod_pin.simulation.batch import DropOut, simulate_batch
+from hexapod_pin.simulation.closed_loop import Plant, SimulationResult, simulate
+from hexapod_pin.simulation.trajectories import Circle, FixedPose, Sinusoid
+from hexapod_pin.studies.batch import batch_key, run_study_batch
+from hexapod_pin.studies.paper import StudyConfig, base_motion, run_study, study_internal_model
 
 DESIGN = HexapodDesign.default()
 
@@ -42,7 +42,7 @@ def _noise(seed: int, amplitude: float = 0.042):
 def test_batch_equals_simulate_bit_for_bit(plant, model, parallel, monkeypatch):
     """Isolation runs (clamped, then eq. 7) with other noise seeds and bandwidths: the batch's compiled path, its
     stages' rnea in one rneaInParallel call or one call per case."""
-    import hexapod_pin.batch_simulation as bs
+    import hexapod_pin.simulation.batch as bs
 
     monkeypatch.setattr(bs, "RNEA_IN_PARALLEL", parallel)
     internal = study_internal_model(DESIGN, StudyConfig(model=model))

@@ -9,7 +9,7 @@ import pytest
 
 from hexapod_pin import HexapodDesign, inverse_kinematics
 from hexapod_pin.cli import main
-from hexapod_pin.urdf import urdf_string
+from hexapod_pin.description.urdf import urdf_string
 
 
 def _json(capsys) -> dict:
@@ -102,7 +102,7 @@ def test_view_of_a_garbage_or_stale_result_is_one_line(tmp_path, capsys):
     out = capsys.readouterr()
     assert "meshcat" not in out.out  # refused before the viewer's server starts
     assert len(out.err.strip().splitlines()) == 1 and "garbage.npz" in out.err
-    from hexapod_pin.studies import StudyConfig, run_study, write_outputs
+    from hexapod_pin.studies.paper import StudyConfig, run_study, write_outputs
 
     run = tmp_path / "run"
     write_outputs(*run_study(StudyConfig(duration=0.05, clamp_until=0.02, settle=0.01)), run)
@@ -115,7 +115,7 @@ def test_view_of_a_garbage_or_stale_result_is_one_line(tmp_path, capsys):
 def test_huge_integer_or_missing_design_file_is_one_line_everywhere(tmp_path, capsys):
     from hexapod_pin import save_design
     from hexapod_pin.__main__ import main as package_main
-    from hexapod_pin.study_command import main as studies_main
+    from hexapod_pin.studies.command import main as studies_main
 
     good = save_design(HexapodDesign.default(), tmp_path / "good.toml").read_text()
     huge = tmp_path / "huge.toml"

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from hexapod_pin import DesignError, HexapodDesign, HexapodError, RigidBody
-from hexapod_pin.design import MAX_NAME_LENGTH, check_name
-from hexapod_pin.kinematics import inverse_kinematics
-from hexapod_pin.reference_design import BASE_PLATE_RADIUS
-from hexapod_pin.workspace import workspace_margins
+from hexapod_pin.design.hexapod import MAX_NAME_LENGTH, check_name
+from hexapod_pin.design.reference import BASE_PLATE_RADIUS
+from hexapod_pin.kinematics.inverse import inverse_kinematics
+from hexapod_pin.kinematics.workspace import workspace_margins
 
 #: Exact maths in double precision on O(1) quantities (rotations, unit vectors, angles): a few ulp.
 EXACT = 1e-12

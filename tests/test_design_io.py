@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hexapod_pin import DesignError, HexapodDesign, HexapodError, RigidBody, load_design, save_design
-from hexapod_pin.design_io import design_from_dict, design_to_toml
+from hexapod_pin.design.files import design_from_dict, design_to_toml
 
 try:
     import tomllib
@@ -353,7 +353,7 @@ def test_unreadable_content_names_the_file(tmp_path, data, words):
 
 
 def test_oversized_file_is_refused_unread(tmp_path):
-    from hexapod_pin.design_io import MAX_FILE_BYTES
+    from hexapod_pin.design.files import MAX_FILE_BYTES
 
     path = _write(tmp_path, DEFAULT_TEXT + "#" * MAX_FILE_BYTES + "\n")
     err = _load_error(path)

@@ -12,7 +12,8 @@ import pytest
 
 from hexapod_pin import HexapodDesign, InputError, load_design
 from hexapod_pin.cli import main as cli_main
-from hexapod_pin.singularity import singularity_measures
+from hexapod_pin.kinematics.singularity import singularity_measures
+from hexapod_pin.kinematics.workspace import position_workspace, smallest_margins, workspace_margins
 from hexapod_pin.sweeps import SweepSpec, SweepSpecError, design_hash, open_results, run_sweep
 from hexapod_pin.sweeps.builtin import closed_loop_run, run_metrics
 from hexapod_pin.sweeps.design_search import (
@@ -36,7 +37,6 @@ from hexapod_pin.sweeps.search_metrics import (
     pareto_front,
     workspace_box,
 )
-from hexapod_pin.workspace import position_workspace, smallest_margins, workspace_margins
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The tests' short isolation run and coarse workspace grid.

@@ -10,9 +10,15 @@ import numpy as np
 import pytest
 
 from hexapod_pin import HexapodDesign, InputError
-from hexapod_pin.collision import PinocchioClearance
-from hexapod_pin.control import IdealStabilization, InternalModel, Measurement, Reference
-from hexapod_pin.envelope import (
+from hexapod_pin.control.controllers import IdealStabilization, InternalModel, Measurement, Reference
+from hexapod_pin.design.reference import BASE_PLATE_RADIUS
+from hexapod_pin.kinematics.interference import leg_clearances
+from hexapod_pin.kinematics.inverse import inverse_kinematics
+from hexapod_pin.kinematics.workspace import workspace_margins
+from hexapod_pin.model.collision import PinocchioClearance
+from hexapod_pin.model.hexapod_model import HexapodModel
+from hexapod_pin.simulation.trajectories import Sinusoid
+from hexapod_pin.studies.envelope import (
     LIMITS,
     EnvelopeScreen,
     LimitUsage,
@@ -22,17 +28,11 @@ from hexapod_pin.envelope import (
     motion_usage,
     screen_envelope,
 )
-from hexapod_pin.interference import leg_clearances
-from hexapod_pin.kinematics import inverse_kinematics
-from hexapod_pin.model import HexapodModel
-from hexapod_pin.reference_design import BASE_PLATE_RADIUS
 from hexapod_pin.sweeps import SweepSpec, SweepSpecError, design_hash, open_results
 from hexapod_pin.sweeps.builtin import sinusoid
 from hexapod_pin.sweeps.engine import prepare
 from hexapod_pin.sweeps.envelope import main
 from hexapod_pin.sweeps.registry import CaseContext
-from hexapod_pin.trajectories import Sinusoid
-from hexapod_pin.workspace import workspace_margins
 
 
 def _context(design):

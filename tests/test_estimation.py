@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from hexapod_pin.control import Measurement
-from hexapod_pin.design import HexapodDesign
+from hexapod_pin.control.controllers import Measurement
+from hexapod_pin.design.hexapod import HexapodDesign
 from hexapod_pin.errors import InputError, InputTypeError
 from hexapod_pin.estimation import EstimatorSensors, Readings, RigSensors, StateEstimator
 from hexapod_pin.estimation.model import base_index, platform_index, state_scale
 from hexapod_pin.rotations import cardan_angles, rotation_matrix
-from hexapod_pin.studies import StudyConfig, run_study
-from hexapod_pin.trajectories import BandLimitedNoise
+from hexapod_pin.simulation.trajectories import BandLimitedNoise
+from hexapod_pin.studies.paper import StudyConfig, run_study
 
 
 @pytest.fixture(scope="module")
@@ -97,7 +97,7 @@ def test_the_estimators_errors_on_a_sensor_stream_sit_near_its_covariance(design
 def test_the_estimate_beats_rung_4s_differentiated_gyro(design):
     """The base's angular acceleration: the estimator's error is far below rung 4's (2.2 rad/s^2 of differentiated
     noise through a 40 Hz low-pass with 10 deg of lag at 5 Hz)."""
-    from hexapod_pin.sensors import ImuSensors
+    from hexapod_pin.control.sensors import ImuSensors
 
     est, imu = EstimatorSensors(design, 1000.0, seed=2), ImuSensors(1000.0, seed=2)
     e_est, e_imu = [], []
@@ -182,8 +182,8 @@ def test_the_command_prints_the_steady_state_and_runs_a_study(capsys, tmp_path):
     import json
 
     from hexapod_pin.estimation.__main__ import main
-    from hexapod_pin.ladder import RUNGS, STUDY_DEFAULTS
-    from hexapod_pin.studies import StudyConfig, run_study
+    from hexapod_pin.studies.ladder import RUNGS, STUDY_DEFAULTS
+    from hexapod_pin.studies.paper import StudyConfig, run_study
 
     assert main(["--json", "--study", "isolation", "--duration", "0.6"]) == 0
     report = json.loads(capsys.readouterr().out)

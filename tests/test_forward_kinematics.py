@@ -200,7 +200,7 @@ def test_a_singular_guess_is_refused_and_a_batch_names_its_first_failure(design)
 
 # ------------------------------------------------------------------ report_modes (issue 14)
 def test_report_modes_gives_the_nearest_other_real_mode(design):
-    from hexapod_pin.assembly_modes import assembly_modes, se3_distance
+    from hexapod_pin.kinematics.assembly_modes import assembly_modes, se3_distance
 
     pose = design.home_pose + np.array([0.02, -0.03, 0.01, 0.05, 0.02, -0.04])
     b = inverse_kinematics(design, pose).b

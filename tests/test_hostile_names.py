@@ -24,13 +24,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hexapod_pin import DesignError, HexapodDesign, RigidBody, SimulationResult, load_design, save_design
-from hexapod_pin.control import perturbed_payload
-from hexapod_pin.design import MAX_NAME_LENGTH
-from hexapod_pin.design_io import design_from_dict, design_to_toml
-from hexapod_pin.dynamics import inverse_dynamics
-from hexapod_pin.mjcf import mjcf_string
-from hexapod_pin.model import HexapodModel
-from hexapod_pin.urdf import urdf_string
+from hexapod_pin.control.controllers import perturbed_payload
+from hexapod_pin.description.urdf import urdf_string
+from hexapod_pin.design.files import design_from_dict, design_to_toml
+from hexapod_pin.design.hexapod import MAX_NAME_LENGTH
+from hexapod_pin.dynamics.platform import inverse_dynamics
+from hexapod_pin.model.hexapod_model import HexapodModel
+from hexapod_pin.model.mjcf import mjcf_string
 from hexapod_pin.viewer import HexapodViewer, scene_commands
 
 try:

@@ -10,8 +10,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from hexapod_pin.design import RigidBody, box_inertia
-from hexapod_pin.dynamics import inverse_dynamics
+from hexapod_pin.design.hexapod import RigidBody, box_inertia
+from hexapod_pin.dynamics.platform import inverse_dynamics
 from hexapod_pin.errors import InputError, InputTypeError, ResultFileError, WorkspaceError
 from hexapod_pin.identification import (
     FourierExcitation,
@@ -36,7 +36,7 @@ from hexapod_pin.identification import (
 from hexapod_pin.identification.__main__ import main
 from hexapod_pin.identification.estimation import chart_bounds
 from hexapod_pin.identification.procedure import run_identification
-from hexapod_pin.model import HexapodModel
+from hexapod_pin.model.hexapod_model import HexapodModel
 
 #: The regressor reproduces inverse_dynamics to this [N m] (the moments are about 1 N m).
 REGRESSOR_TOL = 1e-10

@@ -9,18 +9,18 @@ import pytest
 from scipy.optimize import lsq_linear, minimize_scalar
 
 from hexapod_pin import DesignError, InputError, WorkspaceError, check_pose, workspace_margins
-from hexapod_pin.collision import PinocchioClearance
-from hexapod_pin.interference import leg_clearances
-from hexapod_pin.interference_kernel import segment_distance, segment_plate_distance
-from hexapod_pin.kinematics import inverse_kinematics
-from hexapod_pin.urdf import plate_cylinders
-from hexapod_pin.workspace import (
+from hexapod_pin._kernels.interference import segment_distance, segment_plate_distance
+from hexapod_pin.description.urdf import plate_cylinders
+from hexapod_pin.kinematics.interference import leg_clearances
+from hexapod_pin.kinematics.inverse import inverse_kinematics
+from hexapod_pin.kinematics.workspace import (
     LIMITS,
     LegInterferenceError,
     orientation_workspace,
     position_workspace,
     smallest_margins,
 )
+from hexapod_pin.model.collision import PinocchioClearance
 
 #: The compiled distances against a bounded scipy minimisation of the same distance [m].
 SCIPY_TOL = 1e-9

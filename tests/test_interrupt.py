@@ -21,8 +21,8 @@ from pathlib import Path
 import pytest
 
 from hexapod_pin.atomic_io import MANIFEST, check_folder
-from hexapod_pin.studies import StudyConfig, run_study, write_outputs
-from hexapod_pin.study_command import main
+from hexapod_pin.studies.command import main
+from hexapod_pin.studies.paper import StudyConfig, run_study, write_outputs
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork and SIGINT")
 

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from hexapod_pin import DesignError, HexapodDesign
-from hexapod_pin.isolation_1dof import STANDARD_GRAVITY, BallScrewIsolator
+from hexapod_pin.dynamics.isolation_1dof import STANDARD_GRAVITY, BallScrewIsolator
 
 #: rnea and the closed form are the same few products: round-off of O(10 N m) numbers.
 EXACT = 1e-12

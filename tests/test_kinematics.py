@@ -14,7 +14,7 @@ from hexapod_pin import (
     leg_velocities,
     platform_jacobian,
 )
-from hexapod_pin.kinematics import scaled_jacobian, twist_from_pose_rate
+from hexapod_pin.kinematics.inverse import scaled_jacobian, twist_from_pose_rate
 
 #: IK is exact algebra on O(1 m) numbers: a few ulp, the issue's bound.
 IK_TOL = 1e-12

@@ -1,9 +1,10 @@
 """The package's layers (``docs/architecture.md``): data flows one way, and the imports say so.
 
-Every module of ``hexapod_pin`` is placed in one layer below. A module may import modules of its own layer and of
-lower layers only, and the import graph has no cycles. Every import counts, those inside functions included (an
-import moved into a function hides a cycle from Python, not from this test); the one exception is the body of
-``if __name__ == "__main__":``, which makes a module runnable as a command and is not a dependency of anything.
+Every module of ``hexapod_pin`` is placed in one layer below; a folder is one layer (``kinematics.*``). A module may
+import modules of its own layer and of lower layers only, and the import graph has no cycles. Every import counts,
+those inside functions included (an import moved into a function hides a cycle from Python, not from this test); the
+one exception is the body of ``if __name__ == "__main__":``, which makes a module runnable as a command and is not a
+dependency of anything.
 A new module fails the test until it is given a layer.
 """
 
@@ -19,52 +20,21 @@ PACKAGE = Path(__file__).resolve().parents[1] / "hexapod_pin"
 #: The layers, lowest first, with the modules of each (dotted names below ``hexapod_pin``; a name ending in ``.*``
 #: stands for that subpackage and every module in it).
 LAYERS: dict[str, tuple[str, ...]] = {
-    # numbers, errors, files, the compiled kernels: no physics above them
-    "foundation": (
-        "errors",
-        "_numbers",
-        "_version",
-        "_entry",
-        "constants",
-        "atomic_io",
-        "tree_kernel",
-        "loop_kernel",
-        "homotopy_kernel",
-        "homotopy_rk4",
-        "interference_kernel",
-        "batch_kernel",
-    ),
-    # a hexapod's data: bodies, the dataclass, the reference design, files, rotations and input checks on designs
-    "design": (
-        "_design_values",
-        "bodies",
-        "reference_design",
-        "design",
-        "design_io",
-        "payload",
-        "_checks",
-        "rotations",
-    ),
+    # numbers, errors, files, the former module paths, the compiled kernels: no physics above them
+    "foundation": ("errors", "_numbers", "_version", "_entry", "_moved", "constants", "atomic_io", "_kernels.*"),
+    # a hexapod's data: bodies, the dataclass, the reference design, files; rotations and input checks on designs
+    "design": ("design.*", "_checks", "rotations"),
     # the generated URDF (the open tree and its collision geometry)
-    "description": ("urdf",),
+    "description": ("description.*",),
     # geometry from the design alone: IK, J_p, FK, all assembly modes, workspace, singularity, leg interference
-    "kinematics": (
-        "kinematics",
-        "workspace",
-        "singularity",
-        "forward_kinematics",
-        "assembly_modes",
-        "study_solver",
-        "interference",
-    ),
+    "kinematics": ("kinematics.*",),
     # the Pinocchio model with its loop closures (and its MuJoCo counterpart, and coal's cross-check)
-    "model": ("model", "mjcf", "collision"),
+    "model": ("model.*",),
     # M, G, g, the eq. (2) feedforward, the Newton-Euler oracle, the 1-DOF example
-    "dynamics": ("dynamics", "newton_euler", "isolation_1dof"),
+    "dynamics": ("dynamics.*",),
     # the control laws, the sensors and the state estimator
     "control": (
-        "control",
-        "sensors",
+        "control.*",
         "estimation",
         "estimation.filter",
         "estimation.model",
@@ -72,19 +42,9 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "estimation.sensors",
     ),
     # motions, the constrained forward-dynamics plant, the closed loop and its results
-    "simulation": ("trajectories", "simulation", "batch_simulation", "result_io"),
+    "simulation": ("simulation.*",),
     # the paper's studies and everything built from many runs
-    "studies": (
-        "studies",
-        "batch_studies",
-        "ladder",
-        "study_command",
-        "frequency_response",
-        "envelope",
-        "estimation.__main__",
-        "identification.*",
-        "sweeps.*",
-    ),
+    "studies": ("studies.*", "estimation.__main__", "identification.*", "sweeps.*"),
     # what a user touches: the viewer, the command line, the package's front door
     "interface": ("viewer", "cli", "__main__", ""),
 }
@@ -218,3 +178,42 @@ def test_the_import_reader(tmp_path, source, expected, monkeypatch):
     (fake / "probe.py").write_text(source)
     monkeypatch.setattr(__import__(__name__), "PACKAGE", fake)
     assert _imports(fake / "probe.py", {"design", "studies", "cli", "urdf", "model", "probe", ""}) == expected
+
+
+def test_the_flat_layouts_module_paths_still_import(recwarn):
+    """Every former module path (before the folders) imports the module that holds it now, with a DeprecationWarning."""
+    import importlib
+    import sys
+
+    from hexapod_pin._moved import MOVED
+
+    for old, new in MOVED.items():
+        sys.modules.pop(old, None)
+        with pytest.warns(DeprecationWarning, match=new.replace(".", r"\.")):
+            module = importlib.import_module(old)
+        assert module is importlib.import_module(new)
+        sys.modules.pop(old, None)
+    assert set(MOVED.values()) <= set(f"hexapod_pin.{m}" for m in _graph())
+    import hexapod_pin
+
+    # the package's functions named like a former module are still the functions
+    assert callable(hexapod_pin.forward_kinematics) and callable(hexapod_pin.assembly_modes)
+
+
+def test_the_former_modules_that_became_folders_keep_their_names():
+    """``from hexapod_pin.kinematics import inverse_kinematics`` (and the other six) work as before the folders."""
+    import hexapod_pin.control
+    import hexapod_pin.design
+    import hexapod_pin.dynamics
+    import hexapod_pin.kinematics
+    import hexapod_pin.model
+    import hexapod_pin.simulation
+    import hexapod_pin.studies
+
+    assert hexapod_pin.kinematics.inverse_kinematics is hexapod_pin.inverse_kinematics
+    assert hexapod_pin.design.HexapodDesign is hexapod_pin.HexapodDesign
+    assert hexapod_pin.model.HexapodModel is hexapod_pin.HexapodModel
+    assert hexapod_pin.dynamics.inverse_dynamics is hexapod_pin.inverse_dynamics
+    assert hexapod_pin.control.ComputedTorque is hexapod_pin.ComputedTorque
+    assert hexapod_pin.simulation.simulate is hexapod_pin.simulate
+    assert callable(hexapod_pin.studies.run_study)

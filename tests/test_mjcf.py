@@ -1,4 +1,4 @@
-"""The MuJoCo model of a design (hexapod_pin.mjcf) against the Pinocchio model, and a smoke run of its benchmark.
+"""The MuJoCo model of a design (hexapod_pin.model.mjcf) against the Pinocchio model, and a smoke run of its benchmark.
 
 MuJoCo is optional (``pip install hexapod_pin[mujoco]``): the whole module is skipped without it.
 """
@@ -15,7 +15,8 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from hexapod_pin import HexapodModel, InputError, inverse_dynamics, mass_matrix, mjcf  # noqa: E402
+from hexapod_pin import HexapodModel, InputError, inverse_dynamics, mass_matrix  # noqa: E402
+from hexapod_pin.model import mjcf  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 VARIANTS = ("equality", "armature")

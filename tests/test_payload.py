@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from hexapod_pin import HexapodDesign, InputError
-from hexapod_pin.payload import example_robot_payload, robot_payload
+from hexapod_pin.design.payload import example_robot_payload, robot_payload
 
 #: Composite inertias are sums of a dozen products: round-off of O(1) numbers.
 EXACT = 1e-12

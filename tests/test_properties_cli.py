@@ -33,7 +33,8 @@ from test_properties_files import REFERENCE_TOML, TMP, write_file
 
 import hexapod_pin as hp
 from hexapod_pin import __main__ as package_main
-from hexapod_pin import cli, study_command
+from hexapod_pin import cli
+from hexapod_pin.studies import command as study_command
 
 # ------------------------------------------------------------------------------------------------ rendering
 #: Rendering a figure (matplotlib's tick and text layout: 1-5 s per figure) is most of a valid ``simulate`` or

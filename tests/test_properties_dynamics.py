@@ -29,7 +29,7 @@ from properties.strategies_arrays import (
 from properties.strategies_designs import designs
 
 import hexapod_pin as hp
-from hexapod_pin.control import Measurement, Reference
+from hexapod_pin.control.controllers import Measurement, Reference
 
 _POSE_PAIR = (("pose", "base_pose"), pose_pairs())
 

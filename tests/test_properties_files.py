@@ -24,7 +24,7 @@ from properties.strategies_arrays import DESIGN, scalars
 from properties.strategies_designs import designs
 
 import hexapod_pin as hp
-from hexapod_pin.design_io import design_to_toml
+from hexapod_pin.design.files import design_to_toml
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hexapod_pin import HexapodDesign
-from hexapod_pin.studies import run_study
+from hexapod_pin.studies.paper import run_study
 from hexapod_pin.sweeps import SweepSpec, SweepSpecError, open_results, run_sweep
 from hexapod_pin.sweeps.builtin import run_metrics, study_config
 from hexapod_pin.sweeps.registry import CaseContext

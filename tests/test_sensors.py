@@ -1,4 +1,4 @@
-"""The measurement models of :mod:`hexapod_pin.sensors`, against figures derived here independently: the noise
+"""The measurement models of :mod:`hexapod_pin.control.sensors`, against figures derived here independently: the noise
 levels from the stated densities, the filters' noise gain and lag from scipy's own frequency response, and the
 delay predictor against an exactly known motion."""
 
@@ -11,9 +11,9 @@ import pytest
 from scipy import signal
 
 from hexapod_pin import HexapodDesign, InputError
-from hexapod_pin.control import IdealStabilization, InternalModel, Measurement
+from hexapod_pin.control.controllers import IdealStabilization, InternalModel, Measurement
+from hexapod_pin.control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, ImuSensors, PredictiveSensors
 from hexapod_pin.errors import InputTypeError
-from hexapod_pin.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, ImuSensors, PredictiveSensors
 
 RATE = 1000.0
 Z6 = np.zeros(6)

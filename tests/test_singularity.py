@@ -1,4 +1,5 @@
-"""The three kinds of singularity (paper, section 3) of :mod:`hexapod_pin.singularity`, each located here by an
+"""The three kinds of singularity (paper, section 3) of :mod:`hexapod_pin.kinematics.singularity`, each located here by
+an
 independent path: J_p built by hand from the leg lines, the Cardan singularity by its closed form, a stroke end
 by solving for the leg length in closed form."""
 
@@ -11,7 +12,7 @@ import pytest
 from scipy.optimize import brentq
 
 from hexapod_pin import HexapodDesign, SingularityError
-from hexapod_pin.singularity import PARALLEL_SINGULAR_COND, check_singularity, singularity_measures
+from hexapod_pin.kinematics.singularity import PARALLEL_SINGULAR_COND, check_singularity, singularity_measures
 
 #: Agreement of the package's det / condition number with the hand-built J_p (relative).
 RTOL = 1e-12

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from hexapod_pin.frequency_response import transmissibility
-from hexapod_pin.ladder import ladder_table
-from hexapod_pin.studies import PAPER, StudyConfig, run_study, write_outputs
-from hexapod_pin.study_command import main
+from hexapod_pin.studies.command import main
+from hexapod_pin.studies.frequency_response import transmissibility
+from hexapod_pin.studies.ladder import ladder_table
+from hexapod_pin.studies.paper import PAPER, StudyConfig, run_study, write_outputs
 
 #: A rigid (clamped) platform reproduces the base rotation exactly: the ratio is 1 up to round-off.
 CLAMPED_TOL_DB = 1e-9

@@ -15,7 +15,7 @@ import pytest
 
 import hexapod_pin
 from hexapod_pin import HexapodDesign, InputError, Sinusoid
-from hexapod_pin.studies import run_study
+from hexapod_pin.studies.paper import run_study
 from hexapod_pin.sweeps import (
     Param,
     SweepSpec,

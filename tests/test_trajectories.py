@@ -8,9 +8,9 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from hexapod_pin import InputError
-from hexapod_pin.kinematics import twist_from_pose_rate
-from hexapod_pin.reference_design import BASE_PLATE_RADIUS
-from hexapod_pin.trajectories import (
+from hexapod_pin.design.reference import BASE_PLATE_RADIUS
+from hexapod_pin.kinematics.inverse import twist_from_pose_rate
+from hexapod_pin.simulation.trajectories import (
     BandLimitedNoise,
     Circle,
     FixedPose,

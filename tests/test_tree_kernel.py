@@ -7,12 +7,9 @@ import pinocchio as pin
 import pytest
 from conftest import sample_workspace_poses
 
-from hexapod_pin import HexapodModel, InputError, dynamics, newton_euler
-from hexapod_pin.dynamics import SampleDynamics
-from hexapod_pin.kinematics import inverse_kinematics
-from hexapod_pin.loop_kernel import log3, pd_command
-from hexapod_pin.rotations import quaternion_from_matrix, rotation_matrix
-from hexapod_pin.tree_kernel import (
+from hexapod_pin import HexapodModel, InputError
+from hexapod_pin._kernels.loop import log3, pd_command
+from hexapod_pin._kernels.tree import (
     LEG_B,
     LEG_B_DOT,
     LEG_SPHERICAL,
@@ -21,6 +18,11 @@ from hexapod_pin.tree_kernel import (
     _quaternion,
     rotation_from_cardan,
 )
+from hexapod_pin.dynamics import newton_euler
+from hexapod_pin.dynamics import platform as dynamics
+from hexapod_pin.dynamics.platform import SampleDynamics
+from hexapod_pin.kinematics.inverse import inverse_kinematics
+from hexapod_pin.rotations import quaternion_from_matrix, rotation_matrix
 
 #: Exact formulas on both sides; round-off is amplified by 1/P (~200) on the helical coordinates.
 REL_TOL = 1e-11
@@ -167,7 +169,7 @@ def test_compiled_log3_matches_pinocchio_up_to_pi():
 
 
 def test_pd_command_equals_the_numpy_pose_error(design):
-    from hexapod_pin.control import pd_gains, pose_error
+    from hexapod_pin.control.controllers import pd_gains, pose_error
 
     rng = np.random.default_rng(66)
     g = pd_gains(20.0)
@@ -226,8 +228,8 @@ def test_dynamics_read_the_models_gravity_at_call_time(design):
 def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exact(design, spindle, moving_base):
     """``crba`` is exactly zero where :func:`mass_matrix_pattern` says so (random states), the pattern is no larger
     than the tree's branches make it, and the compiled products over it equal the dense ones."""
-    from hexapod_pin.loop_kernel import mass_times, platform_transpose_times
-    from hexapod_pin.model import mass_matrix_pattern
+    from hexapod_pin._kernels.loop import mass_times, platform_transpose_times
+    from hexapod_pin.model.hexapod_model import mass_matrix_pattern
 
     model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
     pattern = mass_matrix_pattern(model.model)

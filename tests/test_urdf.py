@@ -1,4 +1,5 @@
-"""Tests of the URDF generator :mod:`hexapod_pin.urdf` against Pinocchio, yourdfpy and the package's kinematics.
+"""Tests of the URDF generator :mod:`hexapod_pin.description.urdf` against Pinocchio, yourdfpy and the package's
+kinematics.
 
 The URDF is an open tree (six legs U-joint -> prismatic, a spindle that mimics the prismatic, a free-flying
 platform); the loops are closed later by point constraints ``leg{i}_tip`` == ``leg{i}_anchor``. These tests
@@ -19,8 +20,8 @@ import yourdfpy
 
 import hexapod_pin
 from hexapod_pin import HexapodDesign, inverse_kinematics, load_design
-from hexapod_pin import urdf as hurdf
-from hexapod_pin.urdf import matrix_to_rpy, urdf_string
+from hexapod_pin.description import urdf as hurdf
+from hexapod_pin.description.urdf import matrix_to_rpy, urdf_string
 
 REPO = Path(__file__).resolve().parent.parent
 GOLDEN_URDF = REPO / "urdf" / "hexapod.urdf"
@@ -185,7 +186,7 @@ def all_links(ydf: yourdfpy.URDF) -> list[str]:
 def test_golden_file_matches_generator(xml: str) -> None:
     committed = GOLDEN_URDF.read_bytes()
     assert xml.encode("utf-8") == committed, (
-        f"{GOLDEN_URDF} is stale or the generator changed: regenerate it with `python -m hexapod_pin.urdf` "
+        f"{GOLDEN_URDF} is stale or the generator changed: regenerate it with `python -m hexapod_pin.description.urdf` "
         "and review the diff"
     )
 

@@ -19,8 +19,8 @@ from hexapod_pin import (
     singularity_measures,
     workspace_margins,
 )
-from hexapod_pin.singularity import check_singularity
-from hexapod_pin.workspace import (
+from hexapod_pin.kinematics.singularity import check_singularity
+from hexapod_pin.kinematics.workspace import (
     LIMITS,
     check_leg_lengths,
     orientation_workspace,

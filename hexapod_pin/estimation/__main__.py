@@ -26,9 +26,9 @@ import numpy as np
 
 from .._entry import EXIT_CHECK_FAILED, ArgumentParser, run_entry
 from ..atomic_io import json_text
-from ..design import HexapodDesign
-from ..design_io import load_design
-from ..sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG
+from ..control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG
+from ..design.files import load_design
+from ..design.hexapod import HexapodDesign
 from .filter import StateEstimator
 from .rig import ENCODER_RESOLUTION
 
@@ -75,8 +75,8 @@ def _main(argv: Sequence[str] | None) -> int:
     report: dict = {"sensors": sensors, "rate_Hz": a.rate, "error_std": steady_state_errors(estimator)}
     code = 0
     if a.study:
-        from ..ladder import RUNGS, STUDY_DEFAULTS
-        from ..studies import StudyConfig, run_study, write_outputs
+        from ..studies.ladder import RUNGS, STUDY_DEFAULTS
+        from ..studies.paper import StudyConfig, run_study, write_outputs
         from .sensors import EstimatorSensors
 
         settings = dict(STUDY_DEFAULTS[a.study], study=a.study, seed=a.seed, rate=a.rate, **RUNGS[RUNG])

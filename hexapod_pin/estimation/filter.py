@@ -21,13 +21,13 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_count, as_non_negative, as_positive
-from ..control import Measurement
-from ..design import HexapodDesign
+from .._kernels.tree import cardan_from_rotation
+from ..control.controllers import Measurement
+from ..control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, STANDARD_GRAVITY
+from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError
-from ..kinematics import platform_jacobian
+from ..kinematics.inverse import platform_jacobian
 from ..rotations import rotation_matrix
-from ..sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, STANDARD_GRAVITY
-from ..tree_kernel import cardan_from_rotation
 from .model import ORDER, ModelSettings, SteadyState, base_index, platform_index, steady_state
 from .rig import ENCODER_RESOLUTION, EncoderPose, Readings
 

@@ -1,6 +1,6 @@
 """What a rig measures: two IMUs (gyro and accelerometer in the body frame) and the leg encoders.
 
-:class:`RigSensors` turns the simulation's true :class:`~hexapod_pin.control.Measurement` into
+:class:`RigSensors` turns the simulation's true :class:`~hexapod_pin.control.controllers.Measurement` into
 :class:`Readings`, the raw signals a rig has at a control sample:
 
 - the base IMU at the base's origin {B}: ``gyro = R_B^T w_B + n_g`` [rad/s] and
@@ -11,7 +11,7 @@
 - the six leg encoders: the leg lengths rounded to ``encoder_resolution`` [m].
 
 The noise is white at the control rate from the noise densities (one-sided, as a data sheet gives them):
-``sigma = density sqrt(rate / 2)``, rung 4's levels by default (:mod:`hexapod_pin.sensors`).
+``sigma = density sqrt(rate / 2)``, rung 4's levels by default (:mod:`hexapod_pin.control.sensors`).
 """
 
 from __future__ import annotations
@@ -23,13 +23,13 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_count, as_non_negative, as_positive, as_scalar, as_vectors
-from ..control import Measurement
-from ..design import HexapodDesign
+from .._kernels.loop import _lu_factor6, _lu_solve6
+from .._kernels.tree import rotation_from_cardan
+from ..control.controllers import Measurement
+from ..control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, STANDARD_GRAVITY
+from ..design.hexapod import HexapodDesign
 from ..errors import InputError
-from ..kinematics import base_points, legs_kernel
-from ..loop_kernel import _lu_factor6, _lu_solve6
-from ..sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, STANDARD_GRAVITY
-from ..tree_kernel import rotation_from_cardan
+from ..kinematics.inverse import base_points, legs_kernel
 
 #: Default leg encoder resolution [m]: 1 um (e.g. a 4096-count motor encoder on a 4 mm-pitch spindle).
 ENCODER_RESOLUTION = 1e-6

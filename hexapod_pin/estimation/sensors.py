@@ -1,19 +1,19 @@
-"""The estimator as a sensor model of :func:`~hexapod_pin.simulation.simulate`: true state in, estimate out.
+"""The estimator as a sensor model of :func:`~hexapod_pin.simulation.closed_loop.simulate`: true state in, estimate out.
 
-:class:`EstimatorSensors` plugs in where :class:`~hexapod_pin.sensors.ImuSensors` does: each control sample it
-turns the true :class:`~hexapod_pin.control.Measurement` into the rig's readings (:class:`RigSensors`), runs one
-step of the :class:`StateEstimator` and hands the controller the estimate, predicted ``ahead`` samples to
-compensate a computation delay. The estimator starts from the true state at its first sample (the alignment a rig
-does before the switch-on, with the legs clamped).
+:class:`EstimatorSensors` plugs in where :class:`~hexapod_pin.control.sensors.ImuSensors` does: each control sample it
+turns the true :class:`~hexapod_pin.control.controllers.Measurement` into the rig's readings (:class:`RigSensors`), runs
+one step of the :class:`StateEstimator` and hands the controller the estimate, predicted ``ahead`` samples to compensate
+a computation delay. The estimator starts from the true state at its first sample (the alignment a rig does before the
+switch-on, with the legs clamped).
 """
 
 from __future__ import annotations
 
 from .._checks import as_count
-from ..control import Measurement
-from ..design import HexapodDesign
+from ..control.controllers import Measurement
+from ..control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG
+from ..design.hexapod import HexapodDesign
 from ..errors import InputTypeError
-from ..sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG
 from .filter import StateEstimator
 from .rig import ENCODER_RESOLUTION, RigSensors
 

@@ -3,7 +3,7 @@
 - :mod:`.parameters`: the payload's 10 inertial parameters (Pinocchio's order, in {M}), the pseudo-inertia and
   the log-Cholesky chart that keeps them physical.
 - :mod:`.regressor`: the servo moments are ``M_0 + W theta``: ``W`` from Pinocchio's ``bodyRegressor``,
-  projected through the loop closures as :mod:`hexapod_pin.dynamics` projects the tree forces.
+  projected through the loop closures as :mod:`hexapod_pin.dynamics.platform` projects the tree forces.
 - :mod:`.excitation`: a Fourier-series platform motion optimised for the regressor's condition number within
   the workspace, speed and torque limits.
 - :mod:`.record`: the measurements of a run (:class:`IdentificationRecord`) and a simulated run with motor-current

@@ -18,8 +18,8 @@ from pathlib import Path
 
 from .._entry import ArgumentParser, run_entry
 from ..atomic_io import check_replaceable, json_text
-from ..design import HexapodDesign
-from ..design_io import load_design
+from ..design.files import load_design
+from ..design.hexapod import HexapodDesign
 from .procedure import run_identification, write_identification
 from .record import DEFAULT_ENCODER_COUNTS, DEFAULT_TORQUE_NOISE, IdentificationRecord
 

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .._checks import require_design
-from ..design import MASS_RANGE, MAX_LENGTH, HexapodDesign, RigidBody
+from ..design.hexapod import MASS_RANGE, MAX_LENGTH, HexapodDesign, RigidBody
 from ..errors import ConvergenceError, InputError, InputTypeError
 from .excitation import parameter_scales, scaled_condition_number
 from .parameters import (
@@ -52,8 +52,8 @@ MAX_CONDITION_NUMBER = 1e6
 
 def chart_bounds(thickness: float = MIN_THICKNESS) -> tuple[np.ndarray, np.ndarray]:
     """Bounds ``(10,)`` of the log-Cholesky coordinates in the constrained fit: the mass within
-    :data:`~hexapod_pin.design.MASS_RANGE` (``m = exp(2 alpha)``) and ``exp(d_i)`` (a length: the square root of a
-    second moment of the mass per kilogram) within ``[thickness, MAX_LENGTH]``; the others free."""
+    :data:`~hexapod_pin.design.hexapod.MASS_RANGE` (``m = exp(2 alpha)``) and ``exp(d_i)`` (a length: the square root of
+    a second moment of the mass per kilogram) within ``[thickness, MAX_LENGTH]``; the others free."""
     inf = np.inf
     lo = [0.5 * math.log(MASS_RANGE[0])] + [math.log(thickness)] * 3 + [-inf] * 6
     hi = [0.5 * math.log(MASS_RANGE[1])] + [math.log(MAX_LENGTH)] * 3 + [inf] * 6
@@ -65,7 +65,7 @@ class IdentificationResult:
     """The identified payload and how well the record determined it.
 
     Attributes:
-        body: the payload as a :class:`~hexapod_pin.design.RigidBody` in {M}.
+        body: the payload as a :class:`~hexapod_pin.design.hexapod.RigidBody` in {M}.
         theta: its 10 parameters (Pinocchio's order, inertia about the TCP); theta_unconstrained: the ordinary
             least-squares solution (may be unphysical).
         constraint_active: whether the unconstrained solution was unphysical (the constraint changed it).
@@ -146,7 +146,7 @@ def identify(design: HexapodDesign, record: IdentificationRecord, *, name: str =
 
 
 def identify_payload(design: HexapodDesign, record: IdentificationRecord) -> RigidBody:
-    """The payload identified from ``record`` as a :class:`~hexapod_pin.design.RigidBody` in {M}
+    """The payload identified from ``record`` as a :class:`~hexapod_pin.design.hexapod.RigidBody` in {M}
     (:func:`identify`'s ``body``); put it into a design with ``dataclasses.replace(design, payload=body)``."""
     return identify(design, record).body
 

@@ -12,7 +12,7 @@ unit norm (the condition number is then independent of the parameters' units). C
 the period:
 
 - the workspace (stroke, U-joint and spherical-joint angles, ``cond(J_p)``): normalised margin
-  (:func:`~hexapod_pin.workspace.workspace_margins`) at least ``workspace_margin``;
+  (:func:`~hexapod_pin.kinematics.workspace.workspace_margins`) at least ``workspace_margin``;
 - the leg speed ``|b_dot| <= speed_fraction P omega_max`` (the motor's rated speed);
 - the servo moments of the design's nominal payload ``|M| <= torque_fraction M_peak``, and their RMS per leg at most
   the continuous torque.
@@ -31,12 +31,12 @@ import numpy as np
 from scipy.optimize import minimize
 
 from .._checks import as_array, as_count, as_positive, require_design
-from ..design import HexapodDesign
-from ..dynamics import inverse_dynamics
+from ..design.hexapod import HexapodDesign
+from ..dynamics.platform import inverse_dynamics
 from ..errors import ConvergenceError, InputError, SingularityError, WorkspaceError
-from ..kinematics import leg_velocities
-from ..trajectories import Motion
-from ..workspace import workspace_margins
+from ..kinematics.inverse import leg_velocities
+from ..kinematics.workspace import workspace_margins
+from ..simulation.trajectories import Motion
 from .regressor import payload_regressor
 
 #: Default amplitude scale of the initial coefficients per DOF [m, m, m, rad, rad, rad] (then shrunk to fit).

@@ -15,7 +15,7 @@ the pseudo-inertia
     J = [[Sigma, h], [h^T, m]],   Sigma = 1/2 tr(I) 1 - I  (the second moment of the mass),  h = m c
 
 is positive definite (Wensing, Kim, Slotine 2018). It implies ``m > 0``, a positive definite ``I_C`` and the
-strict triangle inequality of its principal moments, which :class:`~hexapod_pin.design.RigidBody` requires.
+strict triangle inequality of its principal moments, which :class:`~hexapod_pin.design.hexapod.RigidBody` requires.
 
 Log-Cholesky parametrisation (Rucker, Wensing 2022): ``J = U U^T`` with
 
@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_array
-from ..design import RigidBody
+from ..design.hexapod import RigidBody
 from ..errors import InputError, InputTypeError
 
 #: Names of the 10 parameters, in Pinocchio's order.
@@ -190,7 +190,7 @@ def nearest_physical(theta: object, floor: float = 1e-9) -> np.ndarray:
 
 
 def body_from_parameters(theta: object, name: str = "payload") -> RigidBody:
-    """The :class:`~hexapod_pin.design.RigidBody` (centre of gravity, inertia about it) of parameters ``(10,)``.
+    """The :class:`~hexapod_pin.design.hexapod.RigidBody` (centre of gravity, inertia about it) of parameters ``(10,)``.
 
     Raises:
         InputError: the parameters are not physical (pseudo-inertia not positive definite).

@@ -16,8 +16,8 @@ from pathlib import Path
 
 from .._checks import as_count, as_non_negative, as_positive, require_design
 from ..atomic_io import OutputFolder, atomic_write, json_text
-from ..design import HexapodDesign
-from ..design_io import design_to_toml
+from ..design.files import design_to_toml
+from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError
 from .estimation import IdentificationResult, identify, payload_errors
 from .excitation import ExcitationResult, optimise_excitation

@@ -23,13 +23,13 @@ from scipy.signal import savgol_filter
 
 from .._checks import as_array, as_count, as_non_negative, as_positive, require_design
 from ..atomic_io import as_path, save_npz
-from ..design import HexapodDesign
-from ..dynamics import inverse_dynamics
+from ..design.hexapod import HexapodDesign
+from ..dynamics.platform import inverse_dynamics
 from ..errors import InputError, ResultFileError
-from ..forward_kinematics import forward_kinematics
-from ..kinematics import leg_lengths
+from ..kinematics.forward import forward_kinematics
+from ..kinematics.inverse import leg_lengths
 from ..rotations import angular_velocity_matrix, angular_velocity_matrix_dot
-from ..trajectories import Motion
+from ..simulation.trajectories import Motion
 
 #: Motor-current noise, 1-sigma per sample, as a fraction of the rated (continuous) torque.
 DEFAULT_TORQUE_NOISE = 0.005

@@ -1,8 +1,8 @@
 """The payload regressor: the six servo moments are linear in the payload's 10 inertial parameters.
 
 The payload is rigidly fixed to the platform, so it adds its inertia to the platform's free-flyer joint of the tree
-(:mod:`hexapod_pin.model`), and nothing else. For a tree state ``(q, v, a)`` Pinocchio's ``bodyRegressor`` gives
-the spatial force (in the platform frame {M}) that a body with parameters ``theta`` needs for its motion, gravity
+(:mod:`hexapod_pin.model.hexapod_model`), and nothing else. For a tree state ``(q, v, a)`` Pinocchio's ``bodyRegressor``
+gives the spatial force (in the platform frame {M}) that a body with parameters ``theta`` needs for its motion, gravity
 included:
 
     f_M = Y_body(v_M, a_M - g_M) theta,      (6, 10)
@@ -12,7 +12,7 @@ with the platform's velocity ``v_M`` and acceleration ``a_M`` in its own frame a
 ``jointBodyRegressor``, which, like ``computeJointTorqueRegressor``, rejects the mimic model, and as the platform
 joint's column block of ``computeJointTorqueRegressor`` on the helical model: a test checks both). On the tree's
 generalised forces it acts on the platform free-flyer's six velocity rows only. The loop closures project the tree
-forces onto the platform twist as in :mod:`hexapod_pin.dynamics` (``J_p^T F = S_P^T tau``), so
+forces onto the platform twist as in :mod:`hexapod_pin.dynamics.platform` (``J_p^T F = S_P^T tau``), so
 
     servo moments = P J_p^-T S_P^T tau = moments without payload + W theta,
     W = P J_p^-T S_P[platform rows]^T Y_body,                                     (6, 10) per sample
@@ -28,11 +28,11 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 
-from ..design import MAX_NAME_LENGTH, HexapodDesign
-from ..dynamics import _as_model, _base_acceleration, inverse_dynamics
+from ..design.hexapod import MAX_NAME_LENGTH, HexapodDesign
+from ..dynamics.platform import _as_model, _base_acceleration, inverse_dynamics
 from ..errors import InputError
-from ..model import HexapodModel, _batch
-from ..workspace import require_in_workspace
+from ..kinematics.workspace import require_in_workspace
+from ..model.hexapod_model import HexapodModel, _batch
 from .parameters import parameters_from_body
 
 
@@ -65,9 +65,10 @@ def payload_regressor(
     and the motion only, not on any body's inertia.
 
     Args:
-        model: a :class:`~hexapod_pin.model.HexapodModel` (any spindle variant) or a design (its mimic model).
+        model: a :class:`~hexapod_pin.model.hexapod_model.HexapodModel` (any spindle variant) or a design (its mimic
+        model).
         pose, twist, acceleration: platform states ``(N, 6)`` in {I} (``[t_ddot; omega_dot]``), as
-            :func:`~hexapod_pin.dynamics.inverse_dynamics`.
+            :func:`~hexapod_pin.dynamics.platform.inverse_dynamics`.
         base_pose, base_twist, base_acceleration: the base's motion ``(N, 6)`` in {I}, ``None`` for a base at rest.
         check_workspace: raise :class:`~hexapod_pin.errors.WorkspaceError` for poses outside the workspace.
     """

@@ -1,20 +1,20 @@
 """The built-in studies.
 
 - ``isolation`` (the paper's study 1) and ``tracking`` (study 2): one closed-loop run of
-  :func:`hexapod_pin.studies.run_study`'s set-up, with the base noise or a one-DOF sinusoid as excitation;
+  :func:`hexapod_pin.studies.paper.run_study`'s set-up, with the base noise or a one-DOF sinusoid as excitation;
 - ``sinusoid``: study 1 under a one-DOF sinusoidal base motion (``excitation.dof``, ``amplitude``,
   ``frequency``), the envelope study's building block;
 - ``envelope``: one point of the isolation envelope (:mod:`hexapod_pin.sweeps.envelope`): study 1 under a one-DOF
   sinusoid of ``excitation.displacement`` [m] (a tilt's at the base plate's border) at ``excitation.frequency``, with
-  the limits its steady state uses and the fast screen's at the same point (:mod:`hexapod_pin.envelope`);
+  the limits its steady state uses and the fast screen's at the same point (:mod:`hexapod_pin.studies.envelope`);
 - ``kinematics``: workspace margins and conditioning at one pose (cheap).
 
 Parameters besides ``design.*`` / ``anchors.*``:
 
-- ``study.*``: the :class:`~hexapod_pin.studies.StudyConfig` fields (the controller's rung settings ``model``,
+- ``study.*``: the :class:`~hexapod_pin.studies.paper.StudyConfig` fields (the controller's rung settings ``model``,
   ``delay_samples``, ``sensors``, ``predict``, ``saturation``, ``bandwidth`` [Hz], ``rate`` [Hz],
   ``payload_mass_error``; the run's ``duration``, ``clamp_until``, ``settle`` [s], ``plant_dt`` [s]...), and
-  ``study.rung``, a rung of :data:`hexapod_pin.ladder.RUNGS` by name (its settings, under explicit ones);
+  ``study.rung``, a rung of :data:`hexapod_pin.studies.ladder.RUNGS` by name (its settings, under explicit ones);
 - ``excitation.*``: ``kind`` (``"noise"``: the studies' 0-``frequency`` Hz noise about alpha and beta,
   ``amplitude`` [m] at the border of the base plate; ``"sinusoid"``: ``amplitude`` [m or rad] at ``frequency``
   [Hz] on ``dof``, with ``phase`` [rad]) and ``seed`` (noise and IMU seed; default the case's own seed).
@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ..studies import SENSORS, StudyConfig
+from ..studies.paper import SENSORS, StudyConfig
 from .params import Param, SweepSpecError
 from .registry import CaseContext, register_study
 
@@ -64,7 +64,7 @@ def _study_parameters() -> dict[str, Param]:
         if f.name in ("study", "seed", "border_displacement", "f_max"):  # the study; the excitation's
             continue
         out[f"study.{f.name}"] = Param(kinds[str(f.type)], choices.get(f.name, ()))
-    from ..ladder import RUNGS
+    from ..studies.ladder import RUNGS
 
     out["study.rung"] = Param("str", tuple(RUNGS))
     out |= {
@@ -101,7 +101,7 @@ def study_config(study: str, params: Mapping[str, Any], seed: int, default_kind:
     """The :class:`StudyConfig` of a case (its ``study.*`` and ``excitation.*`` parameters; see the module doc)."""
     kw: dict[str, Any] = {}
     if "study.rung" in params:
-        from ..ladder import RUNGS
+        from ..studies.ladder import RUNGS
 
         kw.update(RUNGS[params["study.rung"]])
     kw.update({k[6:]: v for k, v in params.items() if k.startswith("study.") and k != "study.rung"})
@@ -122,12 +122,12 @@ def study_config(study: str, params: Mapping[str, Any], seed: int, default_kind:
 
 def closed_loop_run(study: str, params: Mapping[str, Any], context: CaseContext, default_kind: str = "noise"):
     """One run of study 1 or 2 with the case's design and settings; returns ``(result, config, metrics)``, the
-    last :func:`~hexapod_pin.studies.run_study`'s metrics (its ``completed`` and ``stopped`` included).
+    last :func:`~hexapod_pin.studies.paper.run_study`'s metrics (its ``completed`` and ``stopped`` included).
 
-    :func:`hexapod_pin.studies.run_study` itself, with the plant and the controller's internal model built once per
-    design and process (:meth:`CaseContext.cached`) and, for a sinusoidal excitation, its base motion.
+    :func:`hexapod_pin.studies.paper.run_study` itself, with the plant and the controller's internal model built once
+    per design and process (:meth:`CaseContext.cached`) and, for a sinusoidal excitation, its base motion.
     """
-    from ..studies import run_study
+    from ..studies.paper import run_study
 
     config, plant, internal, base = _case_setup(study, params, context, default_kind)
     design = context.design
@@ -137,10 +137,10 @@ def closed_loop_run(study: str, params: Mapping[str, Any], context: CaseContext,
 
 def _case_setup(study: str, params: Mapping[str, Any], context: CaseContext, default_kind: str):
     """``(config, plant, internal, base)`` of :func:`closed_loop_run`'s case (``base`` ``None``: the noise)."""
-    from ..reference_design import BASE_PLATE_RADIUS
-    from ..simulation import Plant
-    from ..studies import study_internal_model
-    from ..trajectories import Sinusoid, tilt_for_border_displacement
+    from ..design.reference import BASE_PLATE_RADIUS
+    from ..simulation.closed_loop import Plant
+    from ..simulation.trajectories import Sinusoid, tilt_for_border_displacement
+    from ..studies.paper import study_internal_model
 
     config = study_config(study, params, context.seed, default_kind)
     design = context.design
@@ -163,9 +163,9 @@ def _case_setup(study: str, params: Mapping[str, Any], context: CaseContext, def
 
 
 def closed_loop_key(study: str, params: Mapping[str, Any], context: CaseContext, default_kind: str = "noise"):
-    """The lockstep batch a case of study 1 or 2 may join (:func:`hexapod_pin.batch_studies.batch_key`, with the
+    """The lockstep batch a case of study 1 or 2 may join (:func:`hexapod_pin.studies.batch.batch_key`, with the
     design's hash); ``None`` when its settings are refused (it then runs alone and stores its error)."""
-    from ..batch_studies import batch_key
+    from ..studies.batch import batch_key
 
     try:
         config = study_config(study, params, context.seed, default_kind)
@@ -176,9 +176,9 @@ def closed_loop_key(study: str, params: Mapping[str, Any], context: CaseContext,
 
 def closed_loop_batch(study: str, cases: list, default_kind: str = "noise") -> list:
     """:func:`closed_loop_run` of many cases of one :func:`closed_loop_key` in one lockstep batch
-    (:func:`hexapod_pin.batch_studies.run_study_batch`): per case ``(result, config, metrics)``, equal to
+    (:func:`hexapod_pin.studies.batch.run_study_batch`): per case ``(result, config, metrics)``, equal to
     :func:`closed_loop_run`'s, or the exception it raises."""
-    from ..batch_studies import run_study_batch
+    from ..studies.batch import run_study_batch
 
     setups = [_case_setup(study, params, context, default_kind) for params, context in cases]
     _, plant, internal, _ = setups[0]
@@ -221,12 +221,12 @@ def sinusoid_key(params: Mapping[str, Any], context: CaseContext):
 def run_metrics(result, config: StudyConfig, metrics: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The scalar metrics of :data:`RUN_METRICS` (paper units: dB, mm, deg, N m) and the per-leg peak moments.
 
-    ``metrics`` are the run's own (:func:`~hexapod_pin.studies.run_study`'s, which know why a run stopped); without
-    them they are recomputed by :func:`~hexapod_pin.studies.study_metrics`. ``stopped_at_limit`` is 1 when the run
-    did not complete (it ended early on a limit), 0 when it did: the events also hold marks that stop nothing
+    ``metrics`` are the run's own (:func:`~hexapod_pin.studies.paper.run_study`'s, which know why a run stopped);
+    without them they are recomputed by :func:`~hexapod_pin.studies.paper.study_metrics`. ``stopped_at_limit`` is 1 when
+    the run did not complete (it ended early on a limit), 0 when it did: the events also hold marks that stop nothing
     (the saturation's count of clipped moments).
     """
-    from ..studies import study_metrics
+    from ..studies.paper import study_metrics
 
     m = metrics if metrics is not None else study_metrics(result, config)
     out: dict[str, Any] = {f"isolation_dB_{k}": v for k, v in m.get("isolation_dB", {}).items()}
@@ -300,7 +300,7 @@ def sinusoid(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
 
 
 def _envelope_metrics() -> tuple[str, ...]:
-    from ..envelope import LIMITS
+    from ..studies.envelope import LIMITS
 
     own = (
         "isolation_dB",
@@ -345,7 +345,7 @@ def _check_envelope(params: Mapping[str, Any]) -> None:
         if v is not None and v <= 0:
             raise SweepSpecError(f"{k} = {v!r}: must be > 0")
     d = params.get("excitation.displacement")
-    from ..reference_design import BASE_PLATE_RADIUS
+    from ..design.reference import BASE_PLATE_RADIUS
 
     if d is not None and dof >= 3 and d >= BASE_PLATE_RADIUS:
         raise SweepSpecError(f"excitation.displacement = {d!r}: a tilt's border displacement must be < "
@@ -357,7 +357,7 @@ def envelope_params(params: Mapping[str, Any]) -> dict[str, Any]:
     border of the base plate for a tilt), the legs clamped for ``m`` whole periods (``m T >=``
     :data:`ENVELOPE_WINDOW`), then :data:`ENVELOPE_SETTLE` and ``m`` more periods controlled; ``study.*`` given in
     ``params`` win."""
-    from ..envelope import base_amplitude
+    from ..studies.envelope import base_amplitude
 
     dof = params.get("excitation.dof", 3)
     f = params.get("excitation.frequency", 1.0)
@@ -384,8 +384,8 @@ def envelope_params(params: Mapping[str, Any]) -> dict[str, Any]:
 
 def envelope_limits(result, config: StudyConfig, design) -> dict[str, Any]:
     """The limits used by a run's steady state (the controlled samples after ``config.settle``; all controlled ones
-    if the run stopped before), :func:`hexapod_pin.envelope.motion_usage`, as the envelope's metrics."""
-    from ..envelope import LIMITS, motion_usage
+    if the run stopped before), :func:`hexapod_pin.studies.envelope.motion_usage`, as the envelope's metrics."""
+    from ..studies.envelope import LIMITS, motion_usage
 
     on = result.controlled
     if not on.any():
@@ -422,7 +422,7 @@ def envelope_limits(result, config: StudyConfig, design) -> dict[str, Any]:
 def envelope(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     """One point of the envelope (:mod:`hexapod_pin.sweeps.envelope`): the closed loop under the sinusoid, its
     isolation of the excited DOF, the limits its steady state uses, and the screen's usage at the same point."""
-    from ..envelope import LIMITS, screen_envelope
+    from ..studies.envelope import LIMITS, screen_envelope
 
     run = envelope_params(params)
     result, config, metrics = closed_loop_run("isolation", run, context, "sinusoid")
@@ -431,7 +431,7 @@ def envelope(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     out["isolation_dB"] = out.get(f"isolation_dB_{dof}", math.nan)
     out |= envelope_limits(result, config, context.design)
     disp = params.get("excitation.displacement", 0.042)
-    from ..model import HexapodModel
+    from ..model.hexapod_model import HexapodModel
 
     model = context.cached(("screen model",), lambda: HexapodModel(context.design))
     screen = screen_envelope(context.design, dof, [disp], [run["excitation.frequency"]], model=model).limits
@@ -461,8 +461,8 @@ KINEMATICS_METRICS = (
 )
 def kinematics(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     """Margins to every workspace limit and the conditioning at the pose ``pose.*`` [m, rad] in {B}."""
-    from ..singularity import singularity_measures
-    from ..workspace import workspace_margins
+    from ..kinematics.singularity import singularity_measures
+    from ..kinematics.workspace import workspace_margins
 
     pose = context.design.home_pose.copy()
     for i, d in enumerate(DOFS):

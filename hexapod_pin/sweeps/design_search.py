@@ -41,7 +41,7 @@ from .params import Param, SweepSpecError
 from .registry import CaseContext, register_study
 from .search_metrics import DEFAULT_CELL, grid_workspace, paired_drive, pareto_front
 
-#: The limits of the workspace (``hexapod_pin.workspace.LIMITS``), for the boundary shares.
+#: The limits of the workspace (``hexapod_pin.kinematics.workspace.LIMITS``), for the boundary shares.
 WORKSPACE_LIMITS = ("stroke", "u_joint", "spherical_joint", "condition", "leg_clearance")
 #: The objectives and their sense: +1 the larger the better, -1 the smaller.
 OBJECTIVES = {"workspace_volume_m3": 1, "inverse_condition_mean": 1, "isolation_dB": 1, "servo_moment_peak_Nm": -1}
@@ -97,8 +97,8 @@ def _check(params: Mapping[str, Any]) -> None:
 )
 def design_search(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     """The design search's metrics of one design (see the module docstring)."""
-    from ..kinematics import scaled_jacobian
-    from ..workspace import check_pose
+    from ..kinematics.inverse import scaled_jacobian
+    from ..kinematics.workspace import check_pose
 
     design = context.design
     home = design.home_pose
@@ -125,7 +125,7 @@ def design_search(params: Mapping[str, Any], context: CaseContext) -> dict[str, 
 
 
 def _home_jacobian(design) -> np.ndarray:
-    from ..kinematics import leg_lengths_and_jacobian
+    from ..kinematics.inverse import leg_lengths_and_jacobian
 
     return leg_lengths_and_jacobian(design, design.home_pose)[1]
 
@@ -155,7 +155,7 @@ def search_cases(samples: int | None = None, grid: int | None = None, seed: int 
 
 
 def _reference():
-    from ..design import HexapodDesign
+    from ..design.hexapod import HexapodDesign
 
     return HexapodDesign.default()
 
@@ -187,7 +187,7 @@ def objectives(ds) -> tuple[np.ndarray, np.ndarray]:
 def case_design(ds, index: int):
     """The design of case ``index``, rebuilt from the store (its base design and the case's parameters); checked
     against the stored design hash."""
-    from ..design_io import design_from_dict
+    from ..design.files import design_from_dict
     from .cases import split
     from .params import apply_design
     from .spec import design_hash, tomllib
@@ -300,7 +300,7 @@ def plot_pareto(ds, path: str | Path) -> Path:
 
 def write_outputs(store: str | Path, out: str | Path) -> dict[str, Any]:
     """The summary (JSON, Markdown), the Pareto plot and the dominating designs' files, from the store alone."""
-    from ..design_io import save_design
+    from ..design.files import save_design
     from .store import open_results
 
     out = Path(out)

@@ -7,7 +7,7 @@ computes only the missing cases.
 
 On a cluster, the cases of a study with a batch hook (the closed-loop studies) that share a design and settings
 run in lockstep batches, one task each (:func:`batches`, :func:`run_batch`,
-:mod:`hexapod_pin.batch_simulation`): the stored numbers are the one-at-a-time run's, to every digit; a batch's
+:mod:`hexapod_pin.simulation.batch`): the stored numbers are the one-at-a-time run's, to every digit; a batch's
 cases are stored together when it completes; a case that fails in a batch is stored with its own error.
 """
 

@@ -5,7 +5,7 @@ One command runs both halves and writes the charts::
     python -m hexapod_pin.sweeps.envelope --out out/envelope            # screen + closed loop + charts
     python -m hexapod_pin.sweeps.envelope --out out/envelope --screen-only   # the screen alone, seconds
 
-- the fast screen (:mod:`hexapod_pin.envelope`) on a fine grid, displacement x frequency per base DOF;
+- the fast screen (:mod:`hexapod_pin.studies.envelope`) on a fine grid, displacement x frequency per base DOF;
 - the closed loop (the registered study ``envelope``, :mod:`hexapod_pin.sweeps.builtin`) on a coarse grid, on the
   realistic rungs (reduced model + one-sample delay; + IMU noise), through the sweep engine into the Zarr store
   ``--store`` (default: ``OUT.zarr`` beside the output folder; a rerun computes only the missing cases);
@@ -30,11 +30,11 @@ import numpy as np
 
 from .._entry import ArgumentParser, run_entry
 from ..atomic_io import OutputFolder, atomic_write, check_replaceable, json_text, save_npz
-from ..design import HexapodDesign
-from ..envelope import ENVELOPE_DOFS, LIMIT_LABELS, LIMITS, EnvelopeScreen, screen_envelope
+from ..design.hexapod import HexapodDesign
 from ..errors import InputError
+from ..studies.envelope import ENVELOPE_DOFS, LIMIT_LABELS, LIMITS, EnvelopeScreen, screen_envelope
 
-#: The realistic rungs of the closed loop (:data:`hexapod_pin.ladder.RUNGS`).
+#: The realistic rungs of the closed loop (:data:`hexapod_pin.studies.ladder.RUNGS`).
 RUNGS = ("3 + one-sample delay", "4 + IMU noise")
 #: The coarse closed-loop grid: displacements [m] and frequencies [Hz].
 COARSE_DISPLACEMENTS = (0.005, 0.02, 0.05, 0.08, 0.12)
@@ -242,7 +242,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    from ..design_io import load_design
+    from ..design.files import load_design
 
     ap = ArgumentParser(prog="python -m hexapod_pin.sweeps.envelope", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, required=True, help="the output folder (replaced as a whole)")
@@ -272,7 +272,7 @@ def _main(argv: Sequence[str] | None) -> int:
     coarse_d = [d * 1e-3 for d in _floats(args.displacements, "--displacements")]
     coarse_f = _floats(args.frequencies, "--frequencies")
     rungs = tuple(args.rung) if args.rung else RUNGS
-    from ..ladder import RUNGS as LADDER
+    from ..studies.ladder import RUNGS as LADDER
 
     unknown = [r for r in rungs if r not in LADDER]
     if unknown:

@@ -1,8 +1,8 @@
 """The isolation envelope's capability chart: amplitude against frequency for one base DOF, coloured by the
 screen's margin, with the boundary of each limit drawn and the closed-loop points marked by their isolation [dB].
 
-Drawn from a :class:`~hexapod_pin.envelope.EnvelopeScreen` and the closed-loop points read from the sweep's store
-(:mod:`hexapod_pin.sweeps.envelope`), so a chart is redrawn without rerunning the closed loop.
+Drawn from a :class:`~hexapod_pin.studies.envelope.EnvelopeScreen` and the closed-loop points read from the sweep's
+store (:mod:`hexapod_pin.sweeps.envelope`), so a chart is redrawn without rerunning the closed loop.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..atomic_io import save_figure
-from ..envelope import LIMIT_LABELS, LIMITS, EnvelopeScreen
+from ..studies.envelope import LIMIT_LABELS, LIMITS, EnvelopeScreen
 
 #: Colour of each limit's boundary line.
 LIMIT_COLOURS = {

@@ -2,7 +2,7 @@
 
 A parameter is a dotted name ``NAMESPACE.FIELD``:
 
-- ``design.<field>[.<subfield>]``: any field of :class:`~hexapod_pin.design.HexapodDesign`, nested bodies
+- ``design.<field>[.<subfield>]``: any field of :class:`~hexapod_pin.design.hexapod.HexapodDesign`, nested bodies
   included (``design.payload.mass``, ``design.screw_lead``); one element of an array field with an index,
   ``design.payload.com[2]``, ``design.home_pose[2]``, ``design.payload.inertia[0][0]``;
 - ``anchors.<argument>``: an argument of :meth:`HexapodDesign.symmetric` (``base_radius``, ``platform_radius``,
@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..design import HexapodDesign, RigidBody
+from ..design.hexapod import HexapodDesign, RigidBody
 from ..errors import InputError
 
 

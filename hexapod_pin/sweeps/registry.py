@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..design import HexapodDesign
+from ..design.hexapod import HexapodDesign
 from .params import Param, SweepSpecError
 
 #: A study: ``study(params, context) -> {metric: float, array_name: np.ndarray}``; ``params`` maps the case's

@@ -106,9 +106,9 @@ def perturbed_anchors(design, tolerance: float, seed: int):
 )
 def robustness(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     """Study 1 and study 2 of one case (see the module docstring)."""
-    from ..control import InternalModel, perturbed_payload
-    from ..simulation import Plant
-    from ..studies import run_study
+    from ..control.controllers import InternalModel, perturbed_payload
+    from ..simulation.closed_loop import Plant
+    from ..studies.paper import run_study
 
     nominal = context.design
     plant_design, moved = perturbed_anchors(nominal, params.get("robust.anchor_tolerance", 0.0), context.seed)

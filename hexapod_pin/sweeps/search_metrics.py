@@ -3,16 +3,16 @@ Pareto front (:mod:`hexapod_pin.sweeps.design_search` is the study and the comma
 
 Workspace volume
     The constant-orientation workspace: the TCP positions at the design's home orientation (base at rest) where
-    every limit of :func:`hexapod_pin.workspace.workspace_margins` holds: stroke, U-joint and spherical-joint
+    every limit of :func:`hexapod_pin.kinematics.workspace.workspace_margins` holds: stroke, U-joint and spherical-joint
     angles, the scaled condition number of ``J_p`` and the legs' clearance (``min_leg_clearance``). A fixed grid
     of cubic cells of edge ``cell`` [m] covers a box that provably holds the whole workspace
     (:func:`workspace_box`); a cell counts when its centre is inside (the compiled margins,
-    :func:`~hexapod_pin.workspace.smallest_margins`). The volume is the cells' count times ``cell^3`` over the
-    connected part (6-neighbour cells) that holds the home position: the region the platform reaches without
-    leaving the workspace. The error is a surface effect, O(cell); ``docs/sweeps.md`` gives it against finer grids.
+    :func:`~hexapod_pin.kinematics.workspace.smallest_margins`). The volume is the cells' count times ``cell^3`` over
+    the connected part (6-neighbour cells) that holds the home position: the region the platform reaches without leaving
+    the workspace. The error is a surface effect, O(cell); ``docs/sweeps.md`` gives it against finer grids.
 Conditioning
-    The mean of ``1 / cond`` (the scaled ``J_p``, :func:`~hexapod_pin.kinematics.scaled_jacobian`) over the cells
-    of that region (every cell the same volume: the volume average).
+    The mean of ``1 / cond`` (the scaled ``J_p``, :func:`~hexapod_pin.kinematics.inverse.scaled_jacobian`) over the
+    cells of that region (every cell the same volume: the volume average).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import LIMIT_TOLERANCE
-from ..design import HexapodDesign
+from ..design.hexapod import HexapodDesign
 from ..errors import InputError
 
 #: The grid's default cell edge [m]: the reference workspace's volume within 0.04 % of the 5 mm grid's
@@ -82,8 +82,8 @@ class GridWorkspace:
         region: the connected part of ``inside`` that holds the home position, ``(n_x, n_y, n_z)`` bool.
         components: the number of connected parts of ``inside``.
         inverse_condition: ``1 / cond`` of the scaled ``J_p`` at the region's cells, ``(n_region,)``.
-        boundary_share: per limit of :data:`hexapod_pin.workspace.LIMITS`, the share of the cells just outside the
-            region (its 6-neighbours) that this limit excludes, ``(5,)``: what bounds the workspace.
+        boundary_share: per limit of :data:`hexapod_pin.kinematics.workspace.LIMITS`, the share of the cells just
+            outside the region (its 6-neighbours) that this limit excludes, ``(5,)``: what bounds the workspace.
     """
 
     cell: float
@@ -123,8 +123,8 @@ def grid_workspace(design: HexapodDesign, cell: float = DEFAULT_CELL) -> GridWor
     """
     from scipy import ndimage
 
-    from ..kinematics import leg_lengths_and_jacobian, scaled_jacobian
-    from ..workspace import LIMITS, limit_bounds, smallest_margins, workspace_margins
+    from ..kinematics.inverse import leg_lengths_and_jacobian, scaled_jacobian
+    from ..kinematics.workspace import LIMITS, limit_bounds, smallest_margins, workspace_margins
 
     if isinstance(cell, bool) or not isinstance(cell, (int, float)) or not math.isfinite(cell) or cell <= 0:
         raise InputError(f"cell: expected a cell edge > 0 [m], got {cell!r:.60}")
@@ -169,7 +169,7 @@ def grid_workspace(design: HexapodDesign, cell: float = DEFAULT_CELL) -> GridWor
 
 
 # ------------------------------------------------------------------------------------------- the paired drive
-#: The reference drive (``hexapod_pin.reference_design``): a 32 mm lead and the motor matched to it.
+#: The reference drive (``hexapod_pin.design.reference``): a 32 mm lead and the motor matched to it.
 REFERENCE_LEAD = 0.032
 #: The fastest rated speed of a servo motor of this class [rad/s] (6000 rpm).
 MAX_RATED_SPEED = 6000.0 * math.pi / 30.0
@@ -187,7 +187,7 @@ def paired_drive(lead: float, reference: HexapodDesign | None = None) -> dict[st
     Raises:
         InputError: ``lead`` outside ``(0, 0.1]`` m/rev.
     """
-    from ..reference_design import RATED_SPEED, ROTOR_INERTIA
+    from ..design.reference import RATED_SPEED, ROTOR_INERTIA
 
     if isinstance(lead, bool) or not isinstance(lead, (int, float)) or not 0.0 < lead <= 0.1:
         raise InputError(f"lead: expected a ball-screw lead in (0, 0.1] m/rev, got {lead!r:.60}")

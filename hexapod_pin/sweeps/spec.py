@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..design import HexapodDesign
+from ..design.hexapod import HexapodDesign
 from ..errors import DesignError
 from .params import Param, SweepSpecError, design_param
 from .registry import Study, get_study
@@ -306,7 +306,7 @@ class SweepSpec:
             path = data["design"]
             if not isinstance(path, str):
                 raise SweepSpecError(f"{source}: design = {path!r}: expected the path of a design file")
-            from ..design_io import load_design
+            from ..design.files import load_design
 
             p = Path(path) if base_dir is None or Path(path).is_absolute() else base_dir / path
             try:

@@ -118,7 +118,7 @@ class ResultStore:
         import xarray as xr
         import zarr
 
-        from ..design_io import design_to_toml
+        from ..design.files import design_to_toml
 
         dims, shape = spec.dims, spec.shape
         if spec.kind == "grid":

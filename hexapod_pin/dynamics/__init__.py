@@ -1,0 +1,14 @@
+"""M, G, g in platform coordinates and the eq. (2) feedforward (paper section 4), the hand Newton-Euler oracle and the
+1-DOF isolation example.
+
+The names of the former module ``hexapod_pin.dynamics`` are importable from here as before.
+"""
+
+from .platform import (  # noqa: F401  (the former module's names)
+    DynamicsResult,
+    SampleDynamics,
+    forward_dynamics,
+    inverse_dynamics,
+    mass_matrix,
+    platform_dynamics,
+)
