@@ -62,7 +62,7 @@ from hexapod_pin.atomic_io import atomic_write, json_text
 from hexapod_pin.kinematics.inverse import inverse_kinematics
 from hexapod_pin.model import mjcf
 from hexapod_pin.rotations import omega_to_angle_rates, rotation_matrix
-from hexapod_pin.simulation.closed_loop import MAX_BAUMGARTE_STEP
+from hexapod_pin.simulation.plant import MAX_BAUMGARTE_STEP
 
 #: Leg spring-damper of the accuracy trajectory: about 3 Hz and 10 % damping with ~30 kg per leg.
 LEG_STIFFNESS = 1.0e4  # [N/m]

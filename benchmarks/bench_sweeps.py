@@ -55,7 +55,7 @@ def model_reuse() -> dict:
     """Building the plant and the reduced internal model of one design (what the worker cache saves per case)."""
     from hexapod_pin import HexapodDesign
     from hexapod_pin.control.controllers import InternalModel
-    from hexapod_pin.simulation.closed_loop import Plant
+    from hexapod_pin.simulation.plant import Plant
 
     d = HexapodDesign.default()
     Plant(d, dt=1e-3)

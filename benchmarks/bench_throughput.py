@@ -36,7 +36,7 @@ TARGET_PER_CORE, TARGET_BATCH_RATIO, TARGET_SCALING = 25.0, 2.5, 1.7
 def in_process(duration: float, batch: int, repeats: int) -> dict:
     """The one-case loop and the lockstep batch on the same cases, interleaved rounds (one core)."""
     from hexapod_pin import HexapodDesign
-    from hexapod_pin.simulation.closed_loop import Plant
+    from hexapod_pin.simulation.plant import Plant
     from hexapod_pin.studies.batch import run_study_batch
     from hexapod_pin.studies.paper import StudyConfig, run_study, study_internal_model
 
@@ -98,7 +98,7 @@ def breakdown(batch: int, repeats: int = 5, number: int = 200) -> dict:
     from hexapod_pin.control.controllers import StabilizationTracking
     from hexapod_pin.design.reference import BASE_PLATE_RADIUS
     from hexapod_pin.simulation.batch import _Batch
-    from hexapod_pin.simulation.closed_loop import Plant
+    from hexapod_pin.simulation.plant import Plant
     from hexapod_pin.simulation.trajectories import FixedPose
     from hexapod_pin.studies.paper import StudyConfig, base_motion, study_internal_model
 

@@ -212,7 +212,7 @@ def _read_result(path: Path):
     """A study's result for ``--result``: its ``data.npz`` (or the study folder), checked against the folder's
     manifest (every file it lists present and unchanged) before it is read."""
     from .atomic_io import check_folder
-    from .simulation.closed_loop import SimulationResult
+    from .simulation.results import SimulationResult
 
     if path.is_dir():
         path = path / "data.npz"

@@ -117,7 +117,7 @@ class AssemblyModeError(HexapodError, RuntimeError):
 
 class SimulationError(HexapodError, RuntimeError):
     """The simulation produced non-finite values or could not continue; ``.result`` holds what was recorded
-    (a :class:`~hexapod_pin.simulation.closed_loop.SimulationResult`, or ``None``)."""
+    (a :class:`~hexapod_pin.simulation.results.SimulationResult`, or ``None``)."""
 
     def __init__(self, message: str, result: object | None = None) -> None:
         self.result = result

@@ -17,7 +17,7 @@ next free port) and prints its URL; it needs no display and opens no browser unl
 ``zmq_url`` to use a ``meshcat-server`` that is already running instead. A page opened on :attr:`url` shows the
 live scene; :meth:`HexapodViewer.export_html` writes a self-contained static page (the three.js viewer and the
 scene in one file) of the current scene, or of an animation of a
-:class:`~hexapod_pin.simulation.closed_loop.SimulationResult` on its own time base.
+:class:`~hexapod_pin.simulation.results.SimulationResult` on its own time base.
 """
 
 from __future__ import annotations
@@ -241,7 +241,7 @@ class HexapodViewer:
 
     # ------------------------------------------------------------------ animations
     def animate(self, result: Any, speed: float = 1.0, frame_rate: float = 30.0, path: bool = True) -> None:
-        """Play a :class:`~hexapod_pin.simulation.closed_loop.SimulationResult` in the live scene on its own time base.
+        """Play a :class:`~hexapod_pin.simulation.results.SimulationResult` in the live scene on its own time base.
 
         The wall-clock duration is ``(t[-1] - t[0]) / speed``: each displayed frame shows the state interpolated at
         the current simulated time (frames are dropped if the scene cannot keep up with ``frame_rate``). With

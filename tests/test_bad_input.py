@@ -37,7 +37,8 @@ from hexapod_pin.kinematics.workspace import (
     require_in_workspace,
     workspace_margins,
 )
-from hexapod_pin.simulation.closed_loop import Plant, simulate
+from hexapod_pin.simulation.closed_loop import simulate
+from hexapod_pin.simulation.plant import Plant
 from hexapod_pin.simulation.trajectories import FixedPose
 
 

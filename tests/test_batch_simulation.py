@@ -13,7 +13,9 @@ from hexapod_pin.control.controllers import Controller, StabilizationTracking, p
 from hexapod_pin.design.reference import BASE_PLATE_RADIUS
 from hexapod_pin.errors import InputError, InputTypeError
 from hexapod_pin.simulation.batch import DropOut, simulate_batch
-from hexapod_pin.simulation.closed_loop import Plant, SimulationResult, simulate
+from hexapod_pin.simulation.closed_loop import simulate
+from hexapod_pin.simulation.plant import Plant
+from hexapod_pin.simulation.results import SimulationResult
 from hexapod_pin.simulation.trajectories import Circle, FixedPose, Sinusoid
 from hexapod_pin.studies.batch import batch_key, run_study_batch
 from hexapod_pin.studies.paper import StudyConfig, base_motion, run_study, study_internal_model

@@ -42,16 +42,9 @@ from ..control.controllers import Controller, Measurement, Reference, Stabilizat
 from ..errors import InputError, InputTypeError
 from ..kinematics.inverse import inverse_kinematics
 from ..rotations import CARDAN_SINGULAR_COS, rotation_matrix
-from .closed_loop import (
-    MAX_DELAY_SAMPLES,
-    MAX_SAMPLES,
-    Plant,
-    SimulationResult,
-    _base_rows,
-    _check_run,
-    _result,
-    _rigid_follow,
-)
+from .closed_loop import MAX_DELAY_SAMPLES, check_run, rigid_follow
+from .plant import MAX_SAMPLES, Plant, base_rows
+from .results import SimulationResult, build_result
 from .trajectories import FixedPose, Motion
 
 #: Largest batch (the records of every case are held in memory).
@@ -105,7 +98,7 @@ def simulate_batch(
     for c, r, b, s in zip(controllers, references, bases, sensors, strict=True):
         if c is None:
             raise InputTypeError("controllers: expected a Controller per case, got None")
-        _check_run(plant, c, r, b, s, None)
+        check_run(plant, c, r, b, s, None)
     if len({id(c) for c in controllers}) < B:
         raise InputError("controllers: each case needs its own controller object (a controller may keep state)")
     if plant.formulation != "reduced":
@@ -163,7 +156,7 @@ class _Batch:
         grid = np.arange(rows) * (0.5 * plant.dt)
         self.table = np.empty((B, rows, BASE_SIZE))
         for b, base in enumerate(bases):
-            self.table[b] = _base_rows(base.sample(grid))
+            self.table[b] = base_rows(base.sample(grid))
         self.pose, self.twist, self.legs, self.u = (np.zeros((B, K, 6)) for _ in range(4))
         self.closure, self.energy, self.work = (np.zeros((B, K)) for _ in range(3))
         self.controlled = np.zeros(K, dtype=bool)
@@ -208,7 +201,7 @@ class _Batch:
             for b in range(B):
                 relative = pin.SE3(rotation_matrix(self.reference[b, 0, 3:]), self.reference[b, 0, :3].copy())
                 bp, bt = self.b_pose[b, :n_clamped], self.b_twist[b, :n_clamped]
-                self.pose[b, :n_clamped], self.twist[b, :n_clamped] = _rigid_follow(bp, bt, relative)
+                self.pose[b, :n_clamped], self.twist[b, :n_clamped] = rigid_follow(bp, bt, relative)
                 self.legs[b, :n_clamped] = inverse_kinematics(p.design, self.pose[b, :n_clamped], bp).b
         pending = [np.zeros((B, 6))] * self.delay
         W = np.zeros(B)
@@ -291,7 +284,7 @@ class _Batch:
         for b in range(len(self.controllers)):
             if self.clamp_until > 0.0:
                 rel = pin.SE3(rotation_matrix(self.reference[b, 0, 3:]), self.reference[b, 0, :3].copy())
-                pose0, twist0 = _rigid_follow(self.b_pose[b, k], self.b_twist[b, k], rel)
+                pose0, twist0 = rigid_follow(self.b_pose[b, k], self.b_twist[b, k], rel)
             else:
                 pose0, twist0 = self.r_pose[b, k], self.r_twist[b, k]
             try:
@@ -359,7 +352,7 @@ class _Batch:
         rec = {"pose": self.pose[b], "twist": self.twist[b], "b": self.legs[b], "u": self.u[b],
                "reference": self.reference[b], "base_pose": self.b_pose[b], "base_twist": self.b_twist[b],
                "base_acc": self.b_acc[b]}  # fmt: skip
-        return _result(rec, self.t_rec.copy(), self.closure[b], energy, self.work[b], controlled, events, n, p,
+        return build_result(rec, self.t_rec.copy(), self.closure[b], energy, self.work[b], controlled, events, n, p,
                        self.controllers[b], clipped)  # fmt: skip
 
 

@@ -1,4 +1,4 @@
-"""Saving and loading :class:`~hexapod_pin.simulation.closed_loop.SimulationResult` (``.npz``, written atomically, read
+"""Saving and loading :class:`~hexapod_pin.simulation.results.SimulationResult` (``.npz``, written atomically, read
 back with every array's shape and type checked, no pickles)."""
 
 from __future__ import annotations

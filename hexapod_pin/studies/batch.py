@@ -23,7 +23,8 @@ from ..control.controllers import InternalModel, StabilizationTracking, pd_gains
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError
 from ..simulation.batch import DropOut, simulate_batch
-from ..simulation.closed_loop import Plant, SimulationResult
+from ..simulation.plant import Plant
+from ..simulation.results import SimulationResult
 from ..simulation.trajectories import Circle, FixedPose, Motion
 from .paper import StudyConfig, base_motion, run_study, study_internal_model, study_metrics, study_sensors
 

@@ -34,8 +34,10 @@ from ..atomic_io import OutputFolder, atomic_write, json_text, save_figure
 from ..control.controllers import InternalModel, Measurement, StabilizationTracking, pd_gains, perturbed_payload
 from ..control.sensors import ImuSensors, PredictiveSensors
 from ..design.hexapod import HexapodDesign
-from ..errors import WorkspaceError
-from ..simulation.closed_loop import Plant, SimulationError, SimulationResult, simulate
+from ..errors import SimulationError, WorkspaceError
+from ..simulation.closed_loop import simulate
+from ..simulation.plant import Plant
+from ..simulation.results import SimulationResult
 from ..simulation.trajectories import BandLimitedNoise, Circle, FixedPose, Motion, tilt_for_border_displacement
 
 #: The paper's figures, for the side-by-side tables.
@@ -162,7 +164,7 @@ def run_study(
     prebuilt sensor model (e.g. an :class:`~hexapod_pin.estimation.EstimatorSensors` of other noise densities)
     used instead of the one ``config.sensors`` names (then ``config.predict`` adds no predictor). A run that
     stops early on a limit (a :class:`~hexapod_pin.errors.WorkspaceError` or a
-    :class:`~hexapod_pin.simulation.closed_loop.SimulationError` with its partial record) returns what it recorded; its
+    :class:`~hexapod_pin.errors.SimulationError` with its partial record) returns what it recorded; its
     metrics' ``stopped`` says when, where and why (see :func:`study_metrics`), ``completed`` is False, and the
     real-time factor is the simulated time actually run over the wall time.
     """

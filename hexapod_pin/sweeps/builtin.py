@@ -138,7 +138,7 @@ def closed_loop_run(study: str, params: Mapping[str, Any], context: CaseContext,
 def _case_setup(study: str, params: Mapping[str, Any], context: CaseContext, default_kind: str):
     """``(config, plant, internal, base)`` of :func:`closed_loop_run`'s case (``base`` ``None``: the noise)."""
     from ..design.reference import BASE_PLATE_RADIUS
-    from ..simulation.closed_loop import Plant
+    from ..simulation.plant import Plant
     from ..simulation.trajectories import Sinusoid, tilt_for_border_displacement
     from ..studies.paper import study_internal_model
 

@@ -107,7 +107,7 @@ def perturbed_anchors(design, tolerance: float, seed: int):
 def robustness(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     """Study 1 and study 2 of one case (see the module docstring)."""
     from ..control.controllers import InternalModel, perturbed_payload
-    from ..simulation.closed_loop import Plant
+    from ..simulation.plant import Plant
     from ..studies.paper import run_study
 
     nominal = context.design
