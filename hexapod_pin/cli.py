@@ -200,7 +200,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace, rest: list[str]) -> int:
-    from .studies.command import _main as studies_main
+    from .studies.command import run_command as studies_main
 
     argv = [args.study, *rest]
     if args.design:

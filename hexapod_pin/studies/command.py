@@ -66,10 +66,12 @@ def _config_from_args(args: argparse.Namespace, study: str) -> StudyConfig:
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m hexapod_pin.studies {isolation,tracking,ladder,rates} --out DIR [options]``; returns the exit
     status (0 done, 1 stopped early on a limit, 2 error, 130 interrupted)."""
-    return run_entry(lambda: _main(argv))
+    return run_entry(lambda: run_command(argv))
 
 
-def _main(argv: Sequence[str] | None) -> int:
+def run_command(argv: Sequence[str] | None) -> int:
+    """The command itself, without :func:`main`'s handling of Ctrl-C and package errors (the ``hexapod-pin``
+    subcommands call it inside their own)."""
     ap = ArgumentParser(
         prog="python -m hexapod_pin.studies",
         description=__doc__.split("\n\n")[0],

@@ -81,7 +81,10 @@ def _study_parameters() -> dict[str, Param]:
 RUN_PARAMETERS = _study_parameters()
 
 
-def _check_run(default_kind: str):
+def run_parameter_check(default_kind: str):
+    """The check of a closed-loop run's parameters before any case runs (the excitation's kind defaults to
+    ``default_kind``): it raises a package error naming a parameter that does not fit the kind."""
+
     def check(params: Mapping[str, Any]) -> None:
         kind = params.get("excitation.kind", default_kind)
         if kind == "noise" and ("excitation.dof" in params or "excitation.phase" in params):
@@ -259,7 +262,7 @@ def run_metrics(result, config: StudyConfig, metrics: Mapping[str, Any] | None =
     metrics=RUN_METRICS,
     arrays=RUN_ARRAYS,
     parameters=RUN_PARAMETERS,
-    check=_check_run("noise"),
+    check=run_parameter_check("noise"),
     description="study 1: stabilisation under base noise (or a sinusoid); isolation per DOF [dB]",
     batch=isolation_batch,
     batch_key=isolation_key,
@@ -274,7 +277,7 @@ def isolation(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]
     metrics=RUN_METRICS,
     arrays=RUN_ARRAYS,
     parameters=RUN_PARAMETERS,
-    check=_check_run("noise"),
+    check=run_parameter_check("noise"),
     description="study 2: the 120 mm circle under base noise; path, vertical and rotation deviations",
     batch=tracking_batch,
     batch_key=tracking_key,
@@ -289,7 +292,7 @@ def tracking(params: Mapping[str, Any], context: CaseContext) -> dict[str, Any]:
     metrics=RUN_METRICS,
     arrays=RUN_ARRAYS,
     parameters=RUN_PARAMETERS,
-    check=_check_run("sinusoid"),
+    check=run_parameter_check("sinusoid"),
     description="study 1 under a one-DOF sinusoidal base motion (excitation.dof, amplitude, frequency)",
     batch=sinusoid_batch,
     batch_key=sinusoid_key,

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..atomic_io import atomic_write, json_text, save_figure
-from .builtin import RUN_PARAMETERS, _check_run, closed_loop_run, run_metrics
+from .builtin import RUN_PARAMETERS, closed_loop_run, run_metrics, run_parameter_check
 from .params import Param, SweepSpecError
 from .registry import CaseContext, register_study
 from .search_metrics import DEFAULT_CELL, grid_workspace, paired_drive, pareto_front
@@ -82,7 +82,7 @@ RANGES: dict[str, tuple[float, float]] = {
 
 
 def _check(params: Mapping[str, Any]) -> None:
-    _check_run("noise")({k: v for k, v in params.items() if k != "search.cell"})
+    run_parameter_check("noise")({k: v for k, v in params.items() if k != "search.cell"})
     v = params.get("search.cell")
     if v is not None and not v > 0:
         raise SweepSpecError(f"search.cell = {v!r}: must be > 0 [m]")

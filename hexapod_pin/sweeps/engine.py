@@ -32,7 +32,7 @@ from .cases import case_seed, split, swept_values
 from .params import SweepSpecError, apply_design
 from .registry import CaseContext, get_study, worker_id
 from .spec import SweepSpec, design_hash
-from .store import ResultStore, _now, _version
+from .store import ResultStore, package_version, utc_now
 
 #: Longest stored error message [characters].
 MAX_ERROR = 2000
@@ -272,7 +272,7 @@ def run_sweep(
         runs = rs.runs
         run = len(runs) + 1
         already = int(done.sum())
-        record = {"run": run, "started": _now(), "version": _version(), "status": "running"}
+        record = {"run": run, "started": utc_now(), "version": package_version(), "status": "running"}
         record["mode"] = "serial" if serial else (scheduler or ("client" if client is not None else "local"))
         rs.set_runs([*runs, record])
         todo = [t for t in tasks if not done[t[0]]]
@@ -314,7 +314,7 @@ def run_sweep(
         finally:
             bar.close()
             record.update(
-                finished=_now(),
+                finished=utc_now(),
                 status="failed" if "error" in record else "interrupted" if interrupted else "complete",
                 computed=counts["computed"],
                 failed=counts["failed"],

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..atomic_io import atomic_write, json_text, save_figure
-from .builtin import RUN_PARAMETERS, _check_run, run_metrics, study_config
+from .builtin import RUN_PARAMETERS, run_metrics, run_parameter_check, study_config
 from .params import Param
 from .registry import CaseContext, register_study
 
@@ -74,7 +74,7 @@ PARAMETERS: dict[str, Param] = {
 def _check(params: Mapping[str, Any]) -> None:
     from .params import SweepSpecError
 
-    _check_run("noise")({k: v for k, v in params.items() if k.startswith("study.")})
+    run_parameter_check("noise")({k: v for k, v in params.items() if k.startswith("study.")})
     for k in ("robust.anchor_tolerance", "robust.isolation_duration", "robust.tracking_duration"):
         v = params.get(k)
         if v is not None and not (v >= 0 if k == "robust.anchor_tolerance" else v > 0):

@@ -47,11 +47,13 @@ class SweepStoreError(InputError):
     """A store cannot be used: another spec's results, not a sweep store, or in use by another client."""
 
 
-def _now() -> str:
+def utc_now() -> str:
+    """The time now in UTC, ISO 8601 to the second (``2026-12-22T08:30:00Z``)."""
     return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
 
 
-def _version() -> str:
+def package_version() -> str:
+    """The package\'s version, stored with every run."""
     from .._version import __version__
 
     return __version__
@@ -133,9 +135,9 @@ class ResultStore:
             "study": spec.study,
             "spec": json.dumps(spec.to_dict(), sort_keys=True),
             "spec_hash": spec.hash,
-            "hexapod_pin_version": _version(),
+            "hexapod_pin_version": package_version(),
             "base_design": design_to_toml(spec.design),
-            "created": _now(),
+            "created": utc_now(),
             "shape": json.dumps(list(shape)),
             "runs": "[]",
         }
