@@ -24,8 +24,8 @@ from hexapod_pin import (
     inverse_dynamics,
     pd_gains,
 )
+from hexapod_pin.constants import STANDARD_GRAVITY
 from hexapod_pin.control.controllers import Measurement, Reference, perturbed_payload, pose_error
-from hexapod_pin.model.hexapod_model import STANDARD_GRAVITY
 from hexapod_pin.simulation.trajectories import Circle
 
 # ---------------------------------------------------------------------------------------------- tolerances

@@ -31,11 +31,11 @@ from hexapod_pin import (
     platform_dynamics,
     rotation_matrix,
 )
+from hexapod_pin.constants import STANDARD_GRAVITY
 from hexapod_pin.dynamics.newton_euler import NewtonEulerModel
 from hexapod_pin.dynamics.newton_euler import inverse_dynamics as ne_inverse_dynamics
 from hexapod_pin.kinematics.inverse import platform_jacobian, twist_from_pose_rate
 from hexapod_pin.kinematics.workspace import workspace_margins
-from hexapod_pin.model.hexapod_model import STANDARD_GRAVITY
 from hexapod_pin.rotations import angular_velocity_matrix, angular_velocity_matrix_dot
 
 # ---------------------------------------------------------------------------------------------- tolerances

@@ -4,7 +4,8 @@ Every module of ``hexapod_pin`` is placed in one layer below; a folder is one la
 import modules of its own layer and of lower layers only, and the import graph has no cycles. Every import counts,
 those inside functions included (an import moved into a function hides a cycle from Python, not from this test); the
 one exception is the body of ``if __name__ == "__main__":``, which makes a module runnable as a command and is not a
-dependency of anything.
+dependency of anything; an import under ``if TYPE_CHECKING:`` (annotations only) counts for the layers but not for
+cycles.
 A new module fails the test until it is given a layer.
 """
 
@@ -70,22 +71,36 @@ def _is_main_guard(node: ast.AST) -> bool:
     )
 
 
-def _nodes(tree: ast.AST):
+def _is_type_checking(node: ast.AST) -> bool:
+    """``if TYPE_CHECKING:`` (or ``typing.TYPE_CHECKING``): imports for annotations only, never run."""
+    if not isinstance(node, ast.If):
+        return False
+    t = node.test
+    return (isinstance(t, ast.Name) and t.id == "TYPE_CHECKING") or (
+        isinstance(t, ast.Attribute) and t.attr == "TYPE_CHECKING"
+    )
+
+
+def _nodes(tree: ast.AST, runtime_only: bool = False):
     """Every node of ``tree`` but those under ``if __name__ == "__main__":``."""
     stack = [tree]
     while stack:
         node = stack.pop()
         yield node
-        stack.extend(c for c in ast.iter_child_nodes(node) if not _is_main_guard(c))
+        stack.extend(
+            c
+            for c in ast.iter_child_nodes(node)
+            if not _is_main_guard(c) and not (runtime_only and _is_type_checking(c))
+        )
 
 
-def _imports(path: Path, modules: set[str]) -> set[str]:
+def _imports(path: Path, modules: set[str], runtime_only: bool = False) -> set[str]:
     """The package modules ``path`` imports (``from X import Y`` counts ``X.Y`` when that is a module)."""
     name = _module_name(path)
     package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
     package = [p for p in package if p]
     found = set()
-    for node in _nodes(ast.parse(path.read_text(encoding="utf-8"))):
+    for node in _nodes(ast.parse(path.read_text(encoding="utf-8")), runtime_only):
         if isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package[: len(package) - node.level + 1]
@@ -104,9 +119,10 @@ def _imports(path: Path, modules: set[str]) -> set[str]:
     return found - {name}
 
 
-def _graph() -> dict[str, set[str]]:
+def _graph(runtime_only: bool = False) -> dict[str, set[str]]:
+    """Each module's package imports; ``runtime_only`` leaves out those under ``if TYPE_CHECKING:``."""
     paths = {_module_name(p): p for p in PACKAGE.rglob("*.py")}
-    return {m: _imports(p, set(paths)) for m, p in paths.items()}
+    return {m: _imports(p, set(paths), runtime_only) for m, p in paths.items()}
 
 
 def _layer_of() -> dict[str, int]:
@@ -140,7 +156,7 @@ def test_no_module_imports_a_higher_layer():
 
 
 def test_the_import_graph_has_no_cycles():
-    graph = _graph()
+    graph = _graph(runtime_only=True)  # an annotation may name a module that imports this one; upward, never
     state: dict[str, int] = {}  # 1: on the path, 2: done
     cycles: list[list[str]] = []
 
@@ -167,6 +183,7 @@ def test_the_import_graph_has_no_cycles():
         ('if __name__ == "__main__":\n    from .cli import main\n', set()),  # a command's entry: not counted
         ("from . import design, urdf\n", {"design", "urdf"}),
         ("import hexapod_pin.model\n", {"model"}),
+        ("if TYPE_CHECKING:\n    from .model import M\n", {"model"}),  # an annotation's import: a layer dependency
     ],
 )
 def test_the_import_reader(tmp_path, source, expected, monkeypatch):

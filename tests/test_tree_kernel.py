@@ -229,7 +229,7 @@ def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exa
     """``crba`` is exactly zero where :func:`mass_matrix_pattern` says so (random states), the pattern is no larger
     than the tree's branches make it, and the compiled products over it equal the dense ones."""
     from hexapod_pin._kernels.loop import mass_times, platform_transpose_times
-    from hexapod_pin.model.hexapod_model import mass_matrix_pattern
+    from hexapod_pin.model.tree import mass_matrix_pattern
 
     model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
     pattern = mass_matrix_pattern(model.model)

@@ -68,7 +68,7 @@ def _pattern_offsets(ci):
 @njit(cache=True)
 def mass_times(M_t, S, ci, which, p_rows, out) -> None:
     """``out (nv, 6) = M_t S`` for the tree's mass matrix ``M_t (nv, nv)``, over its nonzero pattern only: the
-    compressed rows at the end of ``ci`` (:func:`hexapod_pin.model.hexapod_model.mass_matrix_pattern`) restricted to the
+    compressed rows at the end of ``ci`` (:func:`hexapod_pin.model.tree.mass_matrix_pattern`) restricted to the
     rows where ``S = S_P`` (``which = 0``: platform and legs) or ``S = S_B`` (``which = 1``: base and legs) can be
     nonzero; a fifth to a third of the entries. With ``p_rows`` only the rows where ``S_P`` can be nonzero are written
     (all that ``S_P^T M_t S`` needs); the others are left as they are."""

@@ -37,7 +37,8 @@ from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError, SingularityError
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
 from ..kinematics.workspace import require_in_workspace
-from ..model.hexapod_model import HexapodModel, _batch
+from ..model.arrays import pose_batch
+from ..model.hexapod_model import HexapodModel
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
@@ -120,14 +121,14 @@ def _state(
     check_workspace: bool,
 ) -> _States:
     """Validate the poses (workspace and singularity) and build the tree states with zero accelerations."""
-    p = _batch(pose, "pose")
+    p = pose_batch(pose, "pose")
     n = p.shape[0]
-    V = _batch(twist, "twist", n)
+    V = pose_batch(twist, "twist", n)
     moving = base_pose is not None or base_twist is not None
     if moving and not hm.moving_base:
         raise InputError("base motion given to a fixed-base model: build it with moving_base=True")
-    z = _batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
-    Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
+    z = pose_batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
+    Vb = pose_batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
     if check_workspace:
         require_in_workspace(hm.design, p, z if base_pose is not None else None)
     zero = np.zeros((n, 6))
@@ -243,8 +244,8 @@ def inverse_dynamics(
         InputError, WorkspaceError, SingularityError.
     """
     hm = _as_model(model)
-    n = _batch(pose, "pose").shape[0]
-    A = _batch(acceleration, "acceleration", n)
+    n = pose_batch(pose, "pose").shape[0]
+    A = pose_batch(acceleration, "acceleration", n)
     Ab = _base_acceleration(hm, base_acceleration, n)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, A, Ab)
@@ -255,7 +256,7 @@ def _base_acceleration(hm: HexapodModel, base_acceleration: object | None, n: in
         return None
     if not hm.moving_base:
         raise InputError("base_acceleration given to a fixed-base model: build it with moving_base=True")
-    return _batch(base_acceleration, "base_acceleration", n)
+    return pose_batch(base_acceleration, "base_acceleration", n)
 
 
 def forward_dynamics(
@@ -276,7 +277,7 @@ def forward_dynamics(
     hm = _as_model(model)
     res = platform_dynamics(hm, pose, twist, base_pose, base_twist, check_workspace=check_workspace)
     n = res.M.shape[0]
-    tau = _batch(servo_moments, "servo_moments", n)
+    tau = pose_batch(servo_moments, "servo_moments", n)
     rhs = np.einsum("nji,nj->ni", res.J_p, tau / hm.design.pitch) - res.G - res.g
     Ab = _base_acceleration(hm, base_acceleration, n)
     if Ab is not None:
@@ -287,11 +288,11 @@ def forward_dynamics(
 class SampleDynamics:
     """The platform-coordinate dynamics of one sample at a time, for real-time loops (controller, plant).
 
-    The compiled tree state (:class:`~hexapod_pin.model.hexapod_model.SampleState`) plus Pinocchio: an inverse dynamics
+    The compiled tree state (:class:`~hexapod_pin.model.sample_state.SampleState`) plus Pinocchio: an inverse dynamics
     is one ``rnea``, ``J_p^T F = S_P^T rnea(q, v, S_P A + S_B A_B + c)`` (the same equation as :func:`inverse_dynamics`,
     whose terms are that ``rnea`` split by linearity); the terms ``M, M_B, G, g`` add one ``crba`` and two ``rnea``.
     Inputs are arrays ``(6,)`` in {I}, checked by the tree state
-    (:meth:`~hexapod_pin.model.hexapod_model.SampleState.update_pose`). The returned arrays are owned by this object and
+    (:meth:`~hexapod_pin.model.sample_state.SampleState.update_pose`). The returned arrays are owned by this object and
     overwritten by the next call; copy them to keep them.
 
     Args:

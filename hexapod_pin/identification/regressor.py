@@ -32,7 +32,8 @@ from ..design.hexapod import MAX_NAME_LENGTH, HexapodDesign
 from ..dynamics.platform import _as_model, _base_acceleration, inverse_dynamics
 from ..errors import InputError
 from ..kinematics.workspace import require_in_workspace
-from ..model.hexapod_model import HexapodModel, _batch
+from ..model.arrays import pose_batch
+from ..model.hexapod_model import HexapodModel
 from .parameters import parameters_from_body
 
 
@@ -73,14 +74,14 @@ def payload_regressor(
         check_workspace: raise :class:`~hexapod_pin.errors.WorkspaceError` for poses outside the workspace.
     """
     hm = _as_model(model)
-    p = _batch(pose, "pose")
+    p = pose_batch(pose, "pose")
     n = p.shape[0]
-    V, A = _batch(twist, "twist", n), _batch(acceleration, "acceleration", n)
+    V, A = pose_batch(twist, "twist", n), pose_batch(acceleration, "acceleration", n)
     if (base_pose is not None or base_twist is not None) and not hm.moving_base:
         raise InputError("base motion given to a fixed-base model: build it with moving_base=True")
     Ab = _base_acceleration(hm, base_acceleration, n)
-    z = _batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
-    Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
+    z = pose_batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
+    Vb = pose_batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
     Ab = Ab if Ab is not None else np.zeros((n, 6))
     if check_workspace:
         require_in_workspace(hm.design, p, z if base_pose is not None else None)

@@ -1,20 +1,9 @@
 """The Pinocchio model of a hexapod: the open tree, its six loop closures, and the tree state.
 
-Three spindle variants are built from the same design (``spindle=``):
-
-``"mimic"`` (exact, the reference)
-    Pinocchio's parse of the generated URDF (``hexapod_pin.description.urdf``): the spindle is a revolute joint tied to
-    the stroke by ``<mimic>``. ``crba`` and ``rnea`` honour it; ``aba`` and ``constraintDynamics`` reject it.
-``"helical"`` (exact)
-    Built programmatically: the cylinder sits on a helical joint ``JointModelHZ(P)`` whose coordinate is the
-    spindle angle ``phi`` (stroke ``b = b_min + P phi``). The helical body carries the cylinder's mass (centre of
-    gravity on the leg axis) and the spindle's axial inertia ``C``; the cylinder's rotational inertia and the
-    spindle's mass and transverse inertia ride on the support, which turns with the same angular velocity. The
-    kinetic and potential energies equal the mimic model's exactly, and every Pinocchio algorithm accepts it.
-``"armature"`` (approximate)
-    The spindle is removed: its mass, transverse and axial inertia ride on the support and ``C / P^2`` is added
-    as armature of the prismatic joint. This drops only the gyroscopic cross term ``C (omega_L . e) phi_dot``
-    between the leg's spin and the spindle's spin: a candidate for a reduced real-time model.
+The tree and its three spindle variants (``spindle="mimic"``, ``"helical"``, ``"armature"``) are built in
+:mod:`hexapod_pin.model.tree`; the closure-constrained dynamics (the KKT system) are in
+:mod:`hexapod_pin.model.constrained_dynamics`; the single-sample tree state of the real-time loops in
+:mod:`hexapod_pin.model.sample_state`.
 
 The base is fixed (``moving_base=False``) or under a free-flyer whose motion is prescribed (the paper's ground
 vibration ``z``). The platform is a free-flyer; the six loop closures at the spherical joints are 3-D point
@@ -30,126 +19,28 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .._checks import as_array, as_non_negative, as_scalar, as_vector, broadcast_batch, require_design, require_finite
+from .._checks import as_array, as_scalar, as_vector, broadcast_batch, require_design, require_finite
 from .._kernels.tree import (
     CF_SIZE,
     CI_SIZE,
     LEG_COLUMNS,
     tree_state_batch,
-    tree_state_poses,
-    workspace_offsets,
 )
 from .._kernels.tree import closure_error as _closure_error_kernel
-from .._kernels.tree import tree_state as _tree_state_kernel
 from ..constants import STANDARD_GRAVITY
 from ..description.urdf import urdf_string
 from ..design.hexapod import HexapodDesign
 from ..errors import DesignError, InputError, InputTypeError
 from ..kinematics.inverse import LegKinematics, inverse_kinematics, refuse_zero_length
-from ..rotations import cross, matrix_from_quaternion, quaternion_from_matrix, rotation_matrix, skew
+from ..rotations import cross, matrix_from_quaternion, rotation_matrix, skew
+from .arrays import free_flyer_q, free_flyer_rows, pose_batch, tree_batch
+from .constrained_dynamics import ConstrainedDynamics
+from .sample_state import SampleState
+from .tree import CRBA_CONVENTIONS, SPINDLE_VARIANTS, build_programmatic, mass_matrix_pattern
 
-SPINDLE_VARIANTS = ("mimic", "helical", "armature")
 #: Largest accepted ``| |quaternion|^2 - 1 |`` of a free-flyer (platform, base) in a tree configuration ``q``:
 #: far above the round-off of an integrated state (the plant renormalises every step), far below a wrong one.
 QUATERNION_TOLERANCE = 1e-6
-
-
-def _se3(R: np.ndarray, p: np.ndarray) -> pin.SE3:
-    return pin.SE3(np.asarray(R, dtype=float).copy(), np.asarray(p, dtype=float).copy())
-
-
-def _inertia(mass: float, com: np.ndarray, inertia: np.ndarray) -> pin.Inertia:
-    return pin.Inertia(float(mass), np.asarray(com, dtype=float).copy(), np.asarray(inertia, dtype=float).copy())
-
-
-def _build_programmatic(design: HexapodDesign, spindle: str, moving_base: bool) -> pin.Model:
-    """The helical or armature variant, joint for joint like the URDF tree, without the spindle joint."""
-    P = design.pitch
-    cyl = design.cylinder
-    if spindle == "helical" and np.max(np.abs(cyl.com[:2])) > 1e-12:
-        raise DesignError(
-            "cylinder.com", cyl.com.tolist(), "the helical spindle model needs the cylinder's centre of gravity on z"
-        )
-    model = pin.Model()
-    model.name = f"hexapod_{spindle}"
-    root = 0
-    if moving_base:
-        root = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base_joint")
-    sp = design.spindle
-    It = float(sp.inertia[0, 0])
-    C = design.spindle_inertia
-    for i in range(6):
-        leg = f"leg{i}"
-        ul = design.u_joint_limit
-        j1 = model.addJoint(
-            root,
-            pin.JointModelRX(),
-            _se3(design.u_joint_rotations[i], design.base_anchors[i]),
-            f"{leg}_u1",
-            np.zeros(1),
-            np.zeros(1),
-            np.array([-ul]),
-            np.array([ul]),
-        )
-        j2 = model.addJoint(
-            j1,
-            pin.JointModelRY(),
-            pin.SE3.Identity(),
-            f"{leg}_u2",
-            np.zeros(1),
-            np.zeros(1),
-            np.array([-ul]),
-            np.array([ul]),
-        )
-        support = _inertia(design.support.mass, design.support.com, design.support.inertia)
-        support += _inertia(sp.mass, sp.com, np.diag([It, It, 0.0]))
-        if spindle == "helical":
-            support += _inertia(0.0, np.zeros(3), cyl.inertia)
-            phi_max = (design.leg_length_max - design.leg_length_min) / P
-            j3 = model.addJoint(
-                j2,
-                pin.JointModelHZ(P),
-                _se3(np.eye(3), [0.0, 0.0, design.leg_length_min]),
-                f"{leg}_helical",
-                np.array([design.motor_torque_peak]),
-                np.array([design.motor_speed_max]),
-                np.array([0.0]),
-                np.array([phi_max]),
-            )
-            body = _inertia(cyl.mass, cyl.com, np.diag([0.0, 0.0, C]))
-        else:
-            support += _inertia(0.0, np.zeros(3), np.diag([0.0, 0.0, C]))
-            j3 = model.addJoint(
-                j2,
-                pin.JointModelPZ(),
-                pin.SE3.Identity(),
-                f"{leg}_prismatic",
-                np.array([design.motor_torque_peak / P]),
-                np.array([design.motor_speed_max * P]),
-                np.array([design.leg_length_min]),
-                np.array([design.leg_length_max]),
-            )
-            body = _inertia(cyl.mass, cyl.com, cyl.inertia)
-            model.armature[model.joints[j3].idx_v] = C / P**2
-        model.appendBodyToJoint(j2, support, pin.SE3.Identity())
-        model.appendBodyToJoint(j3, body, pin.SE3.Identity())
-        model.addFrame(pin.Frame(f"{leg}_support", j2, pin.SE3.Identity(), pin.FrameType.BODY))
-        # The stroke joint's frame is at b along the leg: the upper joint centre (the helical body also turns).
-        model.addFrame(pin.Frame(f"{leg}_cylinder", j3, pin.SE3.Identity(), pin.FrameType.BODY))
-        model.addFrame(pin.Frame(f"{leg}_tip", j3, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
-    jp = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "platform_joint")
-    model.appendBodyToJoint(
-        jp, _inertia(design.platform.mass, design.platform.com, design.platform.inertia), pin.SE3.Identity()
-    )
-    if design.payload is not None:
-        pl = design.payload
-        model.appendBodyToJoint(jp, _inertia(pl.mass, pl.com, pl.inertia), pin.SE3.Identity())
-    model.addFrame(pin.Frame("platform", jp, pin.SE3.Identity(), pin.FrameType.BODY))
-    for i in range(6):
-        model.addFrame(
-            pin.Frame(f"leg{i}_anchor", jp, _se3(np.eye(3), design.platform_anchors[i]), pin.FrameType.OP_FRAME)
-        )
-    return model
 
 
 @dataclass(frozen=True)
@@ -171,7 +62,7 @@ class TreeState:
     legs: LegKinematics
 
 
-class HexapodModel:
+class HexapodModel(ConstrainedDynamics):
     """The Pinocchio model of ``design`` with its loop closures.
 
     Args:
@@ -204,7 +95,7 @@ class HexapodModel:
         if spindle == "mimic":
             self.model = pin.buildModelFromXML(urdf_string(design, moving_base=moving_base), mimic=True)
         else:
-            self.model = _build_programmatic(design, spindle, moving_base)
+            self.model = build_programmatic(design, spindle, moving_base)
         self.gravity = as_scalar(gravity, "gravity")
         self.model.gravity = pin.Motion(np.array([0.0, 0.0, -self.gravity, 0.0, 0.0, 0.0]))
         self.data = self.model.createData()
@@ -339,7 +230,7 @@ class HexapodModel:
 
     def _configuration_batch(self, q: object, name: str = "q") -> np.ndarray:
         """Tree configurations ``(nq,)`` or ``(N, nq)`` as ``(N, nq)``, checked as :meth:`_configuration_vector`."""
-        q = _tree_batch(q, name, self.nq)
+        q = tree_batch(q, name, self.nq)
         for joint, i in self._quaternions:
             x = q[:, i : i + 4]
             bad = ~(np.abs(np.einsum("ni,ni->n", x, x) - 1.0) <= QUATERNION_TOLERANCE)
@@ -350,7 +241,7 @@ class HexapodModel:
 
     def configuration(self, pose: object, base_pose: object | None = None) -> np.ndarray:
         """Tree configurations ``(N, nq)`` for platform poses ``(N, 6)`` (and base poses) in {I}."""
-        p, z = _batch(pose, "pose"), None if base_pose is None else _batch(base_pose, "base_pose")
+        p, z = pose_batch(pose, "pose"), None if base_pose is None else pose_batch(base_pose, "base_pose")
         if z is not None and not self.moving_base:
             raise InputError("base_pose given to a fixed-base model: build it with moving_base=True")
         if z is not None and z.shape != p.shape:  # one of them a single pose: broadcast it (or name both)
@@ -368,10 +259,10 @@ class HexapodModel:
             q[:, self.leg_q[:, 2]] = legs.spindle_angles
         else:
             q[:, self.leg_q[:, 2]] = legs.b
-        q[:, self.platform_q : self.platform_q + 7] = _free_flyer_q(p[:, :3], legs.R_IM)
+        q[:, self.platform_q : self.platform_q + 7] = free_flyer_q(p[:, :3], legs.R_IM)
         if self.moving_base:
             zz = np.zeros((n, 6)) if z is None else z
-            q[:, self.base_q : self.base_q + 7] = _free_flyer_q(zz[:, :3], legs.R_IB)
+            q[:, self.base_q : self.base_q + 7] = free_flyer_q(zz[:, :3], legs.R_IB)
         return q
 
     def closure_error(self, q: np.ndarray) -> np.ndarray:
@@ -416,16 +307,18 @@ class HexapodModel:
             base_pose, base_twist, base_acceleration: the same for the base {B} (origin and angular motion),
                 ``None`` for a base at rest.
         """
-        p = _batch(pose, "pose")
+        p = pose_batch(pose, "pose")
         n = p.shape[0]
-        V = _batch(twist, "twist", n)
-        A = _batch(acceleration, "acceleration", n)
+        V = pose_batch(twist, "twist", n)
+        A = pose_batch(acceleration, "acceleration", n)
         moving = any(x is not None for x in (base_pose, base_twist, base_acceleration))
         if moving and not self.moving_base:
             raise InputError("base motion given to a fixed-base model: build it with moving_base=True")
-        z = _batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
-        Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
-        Ab = _batch(base_acceleration, "base_acceleration", n) if base_acceleration is not None else np.zeros((n, 6))
+        z = pose_batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
+        Vb = pose_batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
+        Ab = (
+            pose_batch(base_acceleration, "base_acceleration", n) if base_acceleration is not None else np.zeros((n, 6))
+        )
         if method == "compiled":
             return self._tree_state_compiled(p, V, A, z, Vb, Ab)
         legs = inverse_kinematics(self.design, p, z if self.moving_base else None)
@@ -437,9 +330,9 @@ class HexapodModel:
         S_P = np.zeros((n, nv, 6))
         S_B = np.zeros((n, nv, 6))
         a = np.zeros((n, nv))
-        _free_flyer_rows(np.swapaxes(legs.R_IM, -1, -2), V, A, self.platform_v, S_P, a)
+        free_flyer_rows(np.swapaxes(legs.R_IM, -1, -2), V, A, self.platform_v, S_P, a)
         if self.moving_base:
-            _free_flyer_rows(np.swapaxes(legs.R_IB, -1, -2), Vb, Ab, self.base_v, S_B, a)
+            free_flyer_rows(np.swapaxes(legs.R_IB, -1, -2), Vb, Ab, self.base_v, S_B, a)
         if method == "kinematic":
             self._leg_rows(legs, V, Vb, S_P, S_B, a)
             v = np.einsum("nij,nj->ni", S_P, V) + np.einsum("nij,nj->ni", S_B, Vb)
@@ -522,7 +415,7 @@ class HexapodModel:
     def platform_acceleration(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """The platform's ``[t_ddot; omega_dot]`` in {I}, ``(N, 6)``, from tree states ``q (N, nq)``, ``v, a (N, nv)``
         (or single states ``(nq,)``, ``(nv,)``; the batch sizes broadcast)."""
-        q, v, a = self._configuration_batch(q), _tree_batch(v, "v", self.nv), _tree_batch(a, "a", self.nv)
+        q, v, a = self._configuration_batch(q), tree_batch(v, "v", self.nv), tree_batch(a, "a", self.nv)
         (n,) = broadcast_batch(("q", "v", "a"), (q, v, a))
         q, v, a = (np.broadcast_to(x, (n, x.shape[1])) for x in (q, v, a))
         R = matrix_from_quaternion(q[:, self.platform_q + 3 : self.platform_q + 7])
@@ -533,112 +426,6 @@ class HexapodModel:
         )
         require_finite(out, "q, v, a: the platform acceleration")
         return out
-
-    def constrained_dynamics(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        tau: np.ndarray,
-        base_acceleration: np.ndarray | None = None,
-        baumgarte: tuple[float, float] = (0.0, 0.0),
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Tree accelerations ``a`` ``(nv,)``, closure forces ``(18,)`` [N] and base forces for one state, exactly.
-
-        Solves ``M_t a + h = tau + K^T lambda``, ``K a = -gamma - Kd K v - Kp e`` (Baumgarte gains
-        ``(Kp, Kd)`` [1/s^2, 1/s] on the closure error ``e`` in {I}) with Pinocchio's KKT solver
-        (``pin.forwardDynamics`` with the constraint Jacobian and drift). With a moving base the base acceleration is
-        prescribed exactly by six more constraint rows ``a_base = base_acceleration``; their multipliers are the
-        generalised force that drives the base.
-        ``lambda`` is the force the cylinder tip receives from the platform, in {I}. The third output is the
-        generalised force ``(6,)`` that drives the prescribed base (empty for a fixed base): the base's power is
-        its dot product with the base velocity.
-
-        Args:
-            q, v, tau: tree configuration ``(nq,)``, velocity and generalised force ``(nv,)``.
-            base_acceleration: the base free-flyer's Pinocchio acceleration ``(6,)`` (local frame), moving base only.
-            baumgarte: ``(Kp, Kd)``, finite and >= 0.
-
-        Raises:
-            InputError: naming the argument (type, shape, NaN, infinity, magnitude), or the state when the
-                accelerations overflow.
-        """
-        q, v, tau = self._configuration_vector(q), as_vector(v, "v", self.nv), as_vector(tau, "tau", self.nv)
-        if base_acceleration is not None:
-            if not self.moving_base:
-                raise InputError("base_acceleration given to a fixed-base model: build it with moving_base=True")
-            base_acceleration = as_vector(base_acceleration, "base_acceleration", 6)
-        if not isinstance(baumgarte, (tuple, list)) or len(baumgarte) != 2:
-            raise InputTypeError(f"baumgarte: expected a pair (Kp, Kd), got {baumgarte!r:.80}")
-        gains = (as_non_negative(baumgarte[0], "baumgarte Kp"), as_non_negative(baumgarte[1], "baumgarte Kd"))
-        out = self._constrained_dynamics(q, v, tau, base_acceleration, gains)
-        require_finite(out[0], "q, v, tau: the accelerations")
-        require_finite(out[1], "q, v, tau: the closure forces")
-        require_finite(out[2], "q, v, tau: the base forces")
-        return out
-
-    def _constrained_dynamics(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        tau: np.ndarray,
-        base_acceleration: np.ndarray | None,
-        baumgarte: tuple[float, float],
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`constrained_dynamics` on validated ``float64`` inputs (the plant's integrators)."""
-        m, d = self.model, self.data
-        nv = self.nv
-        ab = self._zero6 if base_acceleration is None else base_acceleration
-        if self.spindle == "mimic":  # Pinocchio's KKT solver rejects mimic joints: the dense partitioned solve
-            return self._partitioned_dynamics(q, v, tau, ab, baumgarte)
-        pin.computeAllTerms(m, d, q, v)  # crba, the bias forces, the joint Jacobians (used below and by the KKT)
-        K = self._closure_jacobian()
-        pin.forwardKinematics(m, d, q, v, np.zeros(nv))  # the closure points' acceleration at a = 0: the drift
-        gamma = self._closure_drift(K, v, baumgarte)
-        J, drift = self._kkt_jacobian, self._kkt_drift
-        J[:18] = K
-        drift[:18] = gamma
-        if self.moving_base:  # the prescribed base: six more rows, a_base = base_acceleration
-            drift[18:] = -ab
-        a = pin.forwardDynamics(m, d, tau, J, drift).copy()  # J a = -drift, M a + h = tau + J^T lambda
-        lam_all = d.lambda_c
-        return a, lam_all[:18].copy(), lam_all[18:].copy()
-
-    def _closure_drift(self, K: np.ndarray, v: np.ndarray, baumgarte: tuple[float, float]) -> np.ndarray:
-        """``gamma + Kd K v + Kp e`` after a forward kinematics at zero acceleration."""
-        gamma = self._closure_acceleration()
-        kp, kd = baumgarte
-        if kp or kd:
-            gamma = gamma + kd * (K @ v) + kp * self._closure_vector()
-        return gamma
-
-    def _partitioned_dynamics(
-        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, ab: np.ndarray, baumgarte: tuple[float, float]
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The same KKT system solved densely with the base rows moved to the right-hand side (any spindle model)."""
-        m, d = self.model, self.data
-        nv = self.nv
-        M_t = pin.crba(m, d, q)
-        h = pin.rnea(m, d, q, v, np.zeros(nv))
-        pin.computeJointJacobians(m, d, q)
-        K = self._closure_jacobian()
-        pin.forwardKinematics(m, d, q, v, np.zeros(nv))
-        gamma = self._closure_drift(K, v, baumgarte)
-        ab = ab if self.moving_base else np.zeros(0)
-        kn, fr = self._known_slice, self._free_slice  # the base's velocities come first in the tree
-        nf = self.nv - (6 if self.moving_base else 0)
-        K_f = K[:, fr]
-        kkt = np.zeros((nf + 18, nf + 18))
-        kkt[:nf, :nf] = M_t[fr, fr]
-        kkt[:nf, nf:] = -K_f.T
-        kkt[nf:, :nf] = K_f
-        rhs = np.concatenate([tau[fr] - h[fr] - M_t[fr, kn] @ ab, -gamma - K[:, kn] @ ab])
-        sol = np.linalg.solve(kkt, rhs)
-        a = np.empty(nv)
-        a[fr] = sol[:nf]
-        a[kn] = ab
-        lam = sol[nf:]
-        tau_base = M_t[kn] @ a + h[kn] - tau[kn] - K[:, kn].T @ lam
-        return a, lam, tau_base
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
         """Kinetic ``1/2 v^T M_t v`` and potential energy (gravity, zero at z = 0 of {I}) [J] of one state.
@@ -755,206 +542,6 @@ class HexapodModel:
         if self.moving_base:  # a fixed base has no velocity to map (its twist is zero by construction)
             S_B[:, lv] = rows_B * scale[None, None, :, None]
         a[:, lv] = drift * scale
-
-    def _closure_vector(self) -> np.ndarray:
-        """Tip minus anchor positions in {I}, ``(18,)`` [m], from the joint placements of the last kinematics."""
-        d = self.data
-        P = d.oMi[self._platform_joint]
-        tips = np.array([d.oMi[j].translation for j in self._stroke_joints])
-        return (tips - self.design.platform_anchors @ P.rotation.T - P.translation).ravel()
-
-    def _closure_jacobian(self) -> np.ndarray:
-        m, d = self.model, self.data
-        K = np.empty((18, self.nv))
-        for i in range(6):
-            Jt = pin.getFrameJacobian(m, d, int(self.tip_frames[i]), pin.LOCAL_WORLD_ALIGNED)
-            Ja = pin.getFrameJacobian(m, d, int(self.anchor_frames[i]), pin.LOCAL_WORLD_ALIGNED)
-            K[3 * i : 3 * i + 3] = Jt[:3] - Ja[:3]
-        return K
-
-    def _closure_acceleration(self) -> np.ndarray:
-        m, d = self.model, self.data
-        out = np.empty(18)
-        for i in range(6):
-            at = pin.getFrameClassicalAcceleration(m, d, int(self.tip_frames[i]), pin.LOCAL_WORLD_ALIGNED).linear
-            aa = pin.getFrameClassicalAcceleration(m, d, int(self.anchor_frames[i]), pin.LOCAL_WORLD_ALIGNED).linear
-            out[3 * i : 3 * i + 3] = at - aa
-        return out
-
-
-class SampleState:
-    """One tree state, overwritten in place by the compiled kernel (:mod:`hexapod_pin._kernels.tree`).
-
-    The real-time loops (controller, plant) call :meth:`update_pose` once per evaluation: the inputs checked
-    (types, shapes, finite values), the outputs written into the same buffers, a few microseconds. All vectors
-    in {I}; after an update:
-
-    Attributes:
-        q ``(nq,)``, v, a ``(nv,)``: the tree state (Pinocchio conventions).
-        S_P, S_B: ``(nv, 6)``, ``v = S_P V + S_B V_B``.
-        J_p, J_B: ``(6, 6)`` platform and base Jacobians (``b_dot = J_p V - J_B V_B``).
-        legs: ``(6, 5)`` per leg: length [m], U-joint angles theta1, theta2 [rad], spherical cone angle [rad],
-            length rate [m/s] (columns ``tree_kernel.LEG_*``).
-        R, R_B: ``(3, 3)`` platform and base rotations of the last :meth:`update_pose`.
-    """
-
-    def __init__(self, model: HexapodModel) -> None:
-        nv = model.nv
-        self.model = model
-        o = workspace_offsets(model.nq, nv)
-        #: Every output in one buffer (the kernel's workspace); the attributes are views into it.
-        self.ws = np.zeros(o[-1])
-        ws = self.ws
-        self.q, self.v, self.a = ws[o[0] : o[1]], ws[o[1] : o[2]], ws[o[2] : o[3]]
-        self.S_P, self.S_B = ws[o[3] : o[4]].reshape(nv, 6), ws[o[4] : o[5]].reshape(nv, 6)
-        self.J_p, self.J_B = ws[o[5] : o[6]].reshape(6, 6), ws[o[6] : o[7]].reshape(6, 6)
-        self.legs = ws[o[7] : o[8]].reshape(6, LEG_COLUMNS)
-        self.R, self.R_B = ws[o[8] : o[9]].reshape(3, 3), ws[o[9] : o[10]].reshape(3, 3)
-        self.R[:], self.R_B[:] = np.eye(3), np.eye(3)
-        self._zero6, self._zero3 = np.zeros(6), np.zeros(3)
-        self._constants = model._kernel_constants
-        self._cf, self._ci = model._cf, model._ci
-        self._moving = model.moving_base
-
-    def update(
-        self,
-        R: np.ndarray,
-        t: np.ndarray,
-        V: np.ndarray,
-        A: np.ndarray,
-        R_B: np.ndarray | None = None,
-        t_B: np.ndarray | None = None,
-        V_B: np.ndarray | None = None,
-        A_B: np.ndarray | None = None,
-    ) -> SampleState:
-        """Fill the state from the platform rotation ``R (3, 3)``, TCP position ``t (3,)``, twist and acceleration
-        ``(6,)`` in {I}, and the base's (``None``: at rest at {I}; a fixed-base model ignores them).
-
-        Checked: real numbers of these shapes, finite and within ``MAX_MAGNITUDE`` (:func:`_real`; the compiled
-        kernel does not check bounds), else :class:`InputError` naming the argument.
-        """
-        z6, z3 = self._zero6, self._zero3
-        R, t = _real(R, _S33, "R"), _real(t, _S3, "t")
-        V, A = _real(V, _S6, "V"), _real(A, _S6, "A")
-        if self._moving:
-            R_B = _EYE3 if R_B is None else _real(R_B, _S33, "R_B")
-            t_B = z3 if t_B is None else _real(t_B, _S3, "t_B")
-            V_B = z6 if V_B is None else _real(V_B, _S6, "V_B")
-            A_B = z6 if A_B is None else _real(A_B, _S6, "A_B")
-        else:
-            R_B, t_B, V_B, A_B = _EYE3, z3, z6, z6
-        _tree_state_kernel(
-            R, t, V, A, R_B, t_B, V_B, A_B, *self._constants,
-            self.q, self.v, self.a, self.S_P, self.S_B, self.J_p, self.J_B, self.legs,
-        )  # fmt: skip
-        return self
-
-    def update_pose(
-        self,
-        pose: np.ndarray,
-        twist: np.ndarray,
-        acceleration: np.ndarray,
-        base_pose: np.ndarray | None = None,
-        base_twist: np.ndarray | None = None,
-        base_acceleration: np.ndarray | None = None,
-    ) -> SampleState:
-        """:meth:`update` from Cardan poses ``(6,)`` [m, rad], checked as :meth:`update` (NaN is an InputError).
-
-        A missing base pose, twist or acceleration is that of a base at rest at {I} (each on its own); a fixed-base
-        model ignores all three.
-        """
-        z6 = self._zero6
-        pose, twist = _real(pose, _S6, "pose"), _real(twist, _S6, "twist")
-        acceleration = _real(acceleration, _S6, "acceleration")
-        if self._moving:
-            base_pose = z6 if base_pose is None else _real(base_pose, _S6, "base_pose")
-            base_twist = z6 if base_twist is None else _real(base_twist, _S6, "base_twist")
-            base_acceleration = z6 if base_acceleration is None else _real(base_acceleration, _S6, "base_acceleration")
-        else:
-            base_pose = base_twist = base_acceleration = z6
-        tree_state_poses(pose, twist, acceleration, base_pose, base_twist, base_acceleration, self._cf, self._ci,
-                         self.ws)  # fmt: skip
-        return self
-
-
-_EYE3 = np.eye(3)
-_S3, _S6, _S33 = (3,), (6,), (3, 3)
-
-
-def _real(x: object, shape: tuple[int, ...], name: str) -> np.ndarray:
-    """``x`` as a checked ``float64`` array of ``shape`` (as is when it already is one): real numbers, finite and
-    within :data:`~hexapod_pin._checks.MAX_MAGNITUDE` (:func:`~hexapod_pin._checks.as_vector`), else
-    :class:`InputError` naming it (the compiled kernel does not check bounds, and would compile another
-    specialisation for other types)."""
-    if len(shape) == 1:
-        return as_vector(x, name, shape[0])
-    a = as_array(x, name, shape)
-    if a.shape != shape:
-        raise InputError(f"{name}: expected shape {shape}, got {a.shape}")
-    return np.ascontiguousarray(a)
-
-
-def _tree_batch(x: object, name: str, size: int) -> np.ndarray:
-    """Tree coordinates ``(size,)`` or ``(N, size)``, checked (:func:`~hexapod_pin._checks.as_array`), as
-    ``(N, size)``."""
-    a = as_array(x, name, (size,))
-    if a.ndim > 2:
-        raise InputError(f"{name}: expected shape ({size},) or (N, {size}), got {a.shape}")
-    return np.atleast_2d(a)
-
-
-def _free_flyer_rows(Rt: np.ndarray, V: np.ndarray, A: np.ndarray, iv: int, S: np.ndarray, a: np.ndarray) -> None:
-    """A free-flyer's rows of ``S`` (``diag(R^T, R^T)``) and its Pinocchio acceleration in ``a`` (in place), batched:
-    ``a = [R^T t_ddot - (R^T omega) x (R^T t_dot); R^T omega_dot]`` (the spatial acceleration in its own frame)."""
-    S[:, iv : iv + 3, :3] = Rt
-    S[:, iv + 3 : iv + 6, 3:] = Rt
-    v = _local(Rt, V)
-    a[:, iv : iv + 6] = _local(Rt, A)
-    a[:, iv : iv + 3] -= cross(v[:, 3:], v[:, :3])
-
-
-def _local(Rt: np.ndarray, V: np.ndarray) -> np.ndarray:
-    return np.concatenate([np.einsum("nij,nj->ni", Rt, V[:, :3]), np.einsum("nij,nj->ni", Rt, V[:, 3:])], axis=-1)
-
-
-def _batch(x: object, name: str, n: int | None = None) -> np.ndarray:
-    a = as_array(x, name, (6,))
-    a = np.atleast_2d(a)
-    if a.ndim != 2:
-        raise InputError(f"{name}: expected shape (6,) or (N, 6), got {a.shape}")
-    if n is not None and a.shape[0] != n:
-        if a.shape[0] == 1:
-            return np.broadcast_to(a, (n, 6)).copy()
-        raise InputError(f"{name}: expected {n} samples (as many as pose, or one), got shape {a.shape}")
-    return a
-
-
-def _free_flyer_q(t: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Pinocchio free-flyer configurations ``[x y z qx qy qz qw]`` from positions and rotations."""
-    return np.concatenate([t, quaternion_from_matrix(R)], axis=-1)
-
-
-#: The faster ``crba`` convention per spindle model in Pinocchio 4.1 (:attr:`HexapodModel.crba_convention`).
-CRBA_CONVENTIONS = {"helical": pin.Convention.LOCAL, "armature": pin.Convention.LOCAL, "mimic": pin.Convention.WORLD}
-
-
-def mass_matrix_pattern(model: pin.Model) -> np.ndarray:
-    """``(nv, nv)`` bool: where the joint-space mass matrix of a kinematic tree can be nonzero.
-
-    ``M[i, j]`` couples two velocity coordinates only if one's joint supports the other's (they lie on one branch
-    from the root); mimic joints have no coordinates of their own and act through their primary's. A test checks
-    that ``crba`` is exactly zero elsewhere, for every spindle model, at random states.
-    """
-    joint_of = np.empty(model.nv, dtype=int)
-    for j in range(1, model.njoints):
-        joint_of[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]] = j
-    supports = [set(model.supports[int(j)]) for j in range(model.njoints)]
-    pattern = np.zeros((model.nv, model.nv), dtype=bool)
-    for a in range(model.nv):
-        for b in range(model.nv):
-            ja, jb = int(joint_of[a]), int(joint_of[b])
-            pattern[a, b] = ja in supports[jb] or jb in supports[ja]
-    return pattern
 
 
 def build_model(design: HexapodDesign, **kwargs: object) -> HexapodModel:

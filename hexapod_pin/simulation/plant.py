@@ -50,7 +50,8 @@ from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError, WorkspaceError
 from ..kinematics.inverse import inverse_kinematics
 from ..kinematics.workspace import limit_bounds
-from ..model.hexapod_model import HexapodModel, _real
+from ..model.arrays import real_array
+from ..model.hexapod_model import HexapodModel
 from ..rotations import (
     cardan_angles,
     cross,
@@ -266,7 +267,7 @@ class Plant:
         q, v = self._state(q, v)
         t = as_scalar(t, "t")
         require_motion(base, "base")
-        servo_moments = _real(servo_moments, (6,), "servo_moments")  # the compiled step does not check bounds
+        servo_moments = real_array(servo_moments, (6,), "servo_moments")  # the compiled step does not check bounds
         return self._step(q, v, t, servo_moments, base)
 
     def _step(
