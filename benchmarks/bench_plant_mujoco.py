@@ -290,7 +290,7 @@ def steppers(design: HexapodDesign, dt: float, steps: int, repeats: int, exc: Ex
         cm.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(kp, kd))
     pin.initConstraintDynamics(fb.model, fb.data, fb.constraint_models, fb.constraint_datas)
     prox = pin.ProximalSettings(1e-12, 0.0, 1)
-    tau_fb = fb._servo_torque_1(u0)
+    tau_fb = fb.servo_torque_checked(u0)
     fb_state = [fb.configuration(design.home_pose)[0], np.zeros(fb.nv)]
 
     def ours_cd(n: int) -> None:
@@ -343,8 +343,8 @@ def breakdown(design: HexapodDesign, dt: float, exc: Excitation, calls: int, rep
     plant.prepare_base(base, 1.0)
     q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
     plant.step(q, v, 0.0, exc.u0, base)
-    red = plant._reduced
-    st, rk, cf, ci = red.state, red.rk, red._cf, red._ci
+    red = plant.reduced
+    st, rk, cf, ci = red.state, red.rk, red.cf, red.ci
     m, d = plant.model.model, plant.model.data
     row = plant._base_at(base, 0.0)
     tree_state_rk(rk, RK_X, row, cf, ci, st.ws)
@@ -355,7 +355,7 @@ def breakdown(design: HexapodDesign, dt: float, exc: Excitation, calls: int, rep
 
     tree = Plant(design, dt=dt, integrator="euler", formulation="tree")
     tq, tv = tree.initial_state(design.home_pose, np.zeros(6), base, 0.0)
-    tau = tree.model._servo_torque_1(exc.u0)
+    tau = tree.model.servo_torque_checked(exc.u0)
     zero = np.zeros(6)
     pieces = {  # name -> (the profiled function whose calls per step count it, or None; f(n))
         "Plant._base_at (base row from the table)": ("_base_at", _calls(lambda: plant._base_at(base, 0.0))),
@@ -371,7 +371,7 @@ def breakdown(design: HexapodDesign, dt: float, exc: Excitation, calls: int, rep
         ),
         "rk_begin (compiled: servo forces, first stage state)": (
             "rk_begin",
-            _calls(lambda: rk_begin(rk_scratch, exc.u0, red._pitch)),
+            _calls(lambda: rk_begin(rk_scratch, exc.u0, red.pitch)),
         ),
         "rk_end (compiled Euler update, the end state's tree state and its checks)": (
             "rk_end",

@@ -628,15 +628,15 @@ def test_reduced_step_cache_is_exact_and_survives_a_failed_step(design, monkeypa
     q1, v1 = run(cached, 5)
     q3, v3 = run(refused, 5, poison="shape")
     q2, v2 = run(poisoned, 5, poison="part-way")
-    assert cached._reduced.cache_hits == 4  # every step after the first continued from the last one's end state
-    assert refused._reduced.cache_hits == 4  # the refused call changed nothing
-    assert poisoned._reduced.cache_hits == 3  # the step after the failed one started afresh
+    assert cached.reduced.cache_hits == 4  # every step after the first continued from the last one's end state
+    assert refused.reduced.cache_hits == 4  # the refused call changed nothing
+    assert poisoned.reduced.cache_hits == 3  # the step after the failed one started afresh
     plant = Plant(design, dt=1e-3)  # the same steps, each from fresh copies (no cache hit)
     plant.prepare_base(base, 0.1)
     q, v = plant.initial_state(design.home_pose, np.zeros(6), base, 0.0)
     for k in range(5):
         q, v, _ = plant.step(q.copy(), v.copy(), k * 1e-3, u, base)
-    assert plant._reduced.cache_hits == 0
+    assert plant.reduced.cache_hits == 0
     for x, y in ((q1, q), (v1, v), (q2, q), (v2, v), (q3, q), (v3, v)):
         assert np.max(np.abs(x - y)) <= 1e-13
     with pytest.raises(ValueError):  # the returned state is read-only: the cache relies on it

@@ -247,14 +247,14 @@ def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exa
         S_P = np.ascontiguousarray(st.S_P[k])
         for which, S in enumerate((st.S_P[k], st.S_B[k])):
             dense = M_t @ S
-            mass_times(M_t, np.ascontiguousarray(S), model._ci, which, False, MS)
+            mass_times(M_t, np.ascontiguousarray(S), model.ci, which, False, MS)
             assert np.max(np.abs(MS - dense)) <= 1e-12 * max(1.0, float(np.max(np.abs(dense))))
             expected = S_P.T @ dense
             scale = max(1.0, float(np.max(np.abs(expected))))
             out = np.empty((6, 6))
             MS[:] = np.nan  # only S_P's rows are formed and read
-            mass_times(M_t, np.ascontiguousarray(S), model._ci, which, True, MS)
-            platform_transpose_times(S_P, MS, model._ci, which == 0, out)
+            mass_times(M_t, np.ascontiguousarray(S), model.ci, which, True, MS)
+            platform_transpose_times(S_P, MS, model.ci, which == 0, out)
             assert np.max(np.abs(out - expected)) <= 1e-12 * scale
             rows = np.flatnonzero(np.any(S_P != 0.0, axis=1))
             assert np.all(np.isnan(np.delete(MS, rows, axis=0)))  # the rows S_P cannot use stay untouched

@@ -187,7 +187,7 @@ class InternalModel:
             raise InputTypeError(f"leg_velocity_terms: expected a bool, got {leg_velocity_terms!r:.60}")
         self.leg_velocity_terms = bool(leg_velocity_terms)
         self._platform = design.platform_with_payload
-        self._sample = SampleDynamics(self.model)
+        self.sample_dynamics = SampleDynamics(self.model)
         self._m, self._d = self.model.model, self.model.data
         self._zero6 = np.zeros(6)
         # The platform's own velocity terms (reduced model): mass, centre of gravity and inertia about the TCP in {M}.
@@ -196,8 +196,8 @@ class InternalModel:
         self._theta_M = np.asarray(body.inertia_about_origin(), dtype=float)
         self._mass = float(body.mass)
         #: The same packed for the compiled servo moments: mass, centre of gravity (3,), inertia (9,).
-        self._body = np.concatenate([[self._mass], self._com_M, self._theta_M.ravel()])
-        self._pitch = float(design.pitch)
+        self.packed_body = np.concatenate([[self._mass], self._com_M, self._theta_M.ravel()])
+        self.pitch = float(design.pitch)
 
     @classmethod
     def full(cls, design: HexapodDesign) -> InternalModel:
@@ -240,7 +240,7 @@ class InternalModel:
         The reduced model keeps only the platform's own velocity terms in ``G``: the tree is evaluated at zero
         velocities (no leg velocity terms, no drift) and eq. (28)'s platform terms are added.
         """
-        sd = self._sample
+        sd = self.sample_dynamics
         if self.leg_velocity_terms:
             rhs = sd.generalized_force(pose, twist, acceleration, base_pose, base_twist, base_acceleration)
         else:
@@ -275,9 +275,9 @@ class InternalModel:
         z = self._zero6
         bp, bt = z if base_pose is None else base_pose, z if base_twist is None else base_twist
         values = (pose, twist, acceleration, bp, bt, z if base_acceleration is None else base_acceleration)
-        return self._servo_moments(*as_vectors_quick(_STATE_NAMES_6, values))
+        return self.servo_moments_checked(*as_vectors_quick(_STATE_NAMES_6, values))
 
-    def _servo_moments(
+    def servo_moments_checked(
         self,
         pose: np.ndarray,
         twist: np.ndarray,
@@ -287,18 +287,20 @@ class InternalModel:
         base_acceleration: np.ndarray | None = None,
     ) -> np.ndarray:
         """:meth:`servo_moments` of checked ``float64`` arrays ``(6,)`` (the controllers); the output is checked."""
-        st, z = self._sample.state, self._zero6
+        st, z = self.sample_dynamics.state, self._zero6
         base_pose = z if base_pose is None else base_pose
         base_acceleration = z if base_acceleration is None else base_acceleration
         if self.leg_velocity_terms:
             base_twist = z if base_twist is None else base_twist
-            tree_state_poses(pose, twist, acceleration, base_pose, base_twist, base_acceleration, st._cf, st._ci,
+            tree_state_poses(pose, twist, acceleration, base_pose, base_twist, base_acceleration, st.cf, st.ci,
                              st.ws)  # fmt: skip
         else:  # the tree at rest: no leg velocity terms, no drift; the platform's own are added by the kernel
-            tree_state_poses(pose, z, acceleration, base_pose, z, base_acceleration, st._cf, st._ci, st.ws)
+            tree_state_poses(pose, z, acceleration, base_pose, z, base_acceleration, st.cf, st.ci, st.ws)
         tau = pin.rnea(self._m, self._d, st.q, st.v, st.a)
         out = np.empty(6)
-        servo_moments_from_tree(st.ws, st._ci, tau, self._body, twist, not self.leg_velocity_terms, self._pitch, out)
+        servo_moments_from_tree(
+            st.ws, st.ci, tau, self.packed_body, twist, not self.leg_velocity_terms, self.pitch, out
+        )
         if not math.isfinite(out @ out) and not np.isfinite(out).all():  # the dot first: cheaper, exact if finite
             raise InputError(f"{_STATE_NAMES}: the servo moments are not finite (the state is too large): {out}")
         return out
@@ -359,7 +361,7 @@ class IdealStabilization(Controller):
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
         z = self._zero6
-        return self.internal._servo_moments(ref.pose, z, z, m.base_pose, m.base_twist, m.base_acceleration)
+        return self.internal.servo_moments_checked(ref.pose, z, z, m.base_pose, m.base_twist, m.base_acceleration)
 
 
 class ComputedTorque(Controller):
@@ -382,7 +384,7 @@ class ComputedTorque(Controller):
         return self._command
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
-        return self.internal._servo_moments(m.pose, m.twist, self.command(m, ref))
+        return self.internal.servo_moments_checked(m.pose, m.twist, self.command(m, ref))
 
 
 class StabilizationTracking(ComputedTorque):
@@ -391,7 +393,7 @@ class StabilizationTracking(ComputedTorque):
     name = "stabilisation and tracking (eq. 7)"
 
     def update(self, m: Measurement, ref: Reference) -> np.ndarray:
-        return self.internal._servo_moments(
+        return self.internal.servo_moments_checked(
             m.pose, m.twist, self.command(m, ref), m.base_pose, m.base_twist, m.base_acceleration
         )
 

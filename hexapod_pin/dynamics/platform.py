@@ -155,7 +155,7 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
             if not shortcut:
                 g_t[k0 + j] = gravity(m, d, Q[j])
         platform_terms_batch(
-            st.S_P[k0:k1], st.S_B[k0:k1], M_t[: k1 - k0], h_t[k0:k1], g_t[k0:k1], up, hm._ci,
+            st.S_P[k0:k1], st.S_B[k0:k1], M_t[: k1 - k0], h_t[k0:k1], g_t[k0:k1], up, hm.ci,
             M[k0:k1], M_B[k0:k1], G[k0:k1], g[k0:k1],
         )  # fmt: skip
     J_p = st.J_p
@@ -355,5 +355,5 @@ class SampleDynamics:
         h_t = pin.rnea(m, d, st.q, st.v, st.a)
         up, shortcut = _gravity_shortcut(self.model)
         g_t = self._no_gravity if shortcut else pin.computeGeneralizedGravity(m, d, st.q)
-        platform_terms(st.S_P, st.S_B, M_t, h_t, g_t, up, self.model._ci, self.M, self.M_B, self.G, self.g)
+        platform_terms(st.S_P, st.S_B, M_t, h_t, g_t, up, self.model.ci, self.M, self.M_B, self.G, self.g)
         return self.M, self.M_B, self.G, self.g

@@ -87,7 +87,7 @@ def payload_regressor(
         require_in_workspace(hm.design, p, z if base_pose is not None else None)
     q, v, a, S_P, _, J_p, _, _ = hm.compiled_arrays(p, V, A, z, Vb, Ab)
     m, d = hm.model, hm.data
-    jp, pv = hm._platform_joint, hm.platform_v
+    jp, pv = hm.platform_joint, hm.platform_v
     Y = np.empty((n, 6, 10))
     for k in range(n):
         pin.rnea(m, d, q[k], v[k], a[k])  # fills the platform's v and a - g (a_gf) in its frame

@@ -43,7 +43,7 @@ class ConstrainedDynamics:
             InputError: naming the argument (type, shape, NaN, infinity, magnitude), or the state when the
                 accelerations overflow.
         """
-        q, v, tau = self._configuration_vector(q), as_vector(v, "v", self.nv), as_vector(tau, "tau", self.nv)
+        q, v, tau = self.configuration_vector(q), as_vector(v, "v", self.nv), as_vector(tau, "tau", self.nv)
         if base_acceleration is not None:
             if not self.moving_base:
                 raise InputError("base_acceleration given to a fixed-base model: build it with moving_base=True")
@@ -51,13 +51,13 @@ class ConstrainedDynamics:
         if not isinstance(baumgarte, (tuple, list)) or len(baumgarte) != 2:
             raise InputTypeError(f"baumgarte: expected a pair (Kp, Kd), got {baumgarte!r:.80}")
         gains = (as_non_negative(baumgarte[0], "baumgarte Kp"), as_non_negative(baumgarte[1], "baumgarte Kd"))
-        out = self._constrained_dynamics(q, v, tau, base_acceleration, gains)
+        out = self.constrained_dynamics_checked(q, v, tau, base_acceleration, gains)
         require_finite(out[0], "q, v, tau: the accelerations")
         require_finite(out[1], "q, v, tau: the closure forces")
         require_finite(out[2], "q, v, tau: the base forces")
         return out
 
-    def _constrained_dynamics(
+    def constrained_dynamics_checked(
         self,
         q: np.ndarray,
         v: np.ndarray,
@@ -124,7 +124,7 @@ class ConstrainedDynamics:
     def _closure_vector(self) -> np.ndarray:
         """Tip minus anchor positions in {I}, ``(18,)`` [m], from the joint placements of the last kinematics."""
         d = self.data
-        P = d.oMi[self._platform_joint]
+        P = d.oMi[self.platform_joint]
         tips = np.array([d.oMi[j].translation for j in self._stroke_joints])
         return (tips - self.design.platform_anchors @ P.rotation.T - P.translation).ravel()
 

@@ -115,7 +115,7 @@ class HexapodModel(ConstrainedDynamics):
             self.base_q, self.base_v = m.joints[jb].idx_q, m.joints[jb].idx_v
         else:
             self.base_q = self.base_v = None
-        #: The free-flyers' quaternion slices of ``q``: refused when not unit (:meth:`_configuration_vector`).
+        #: The free-flyers' quaternion slices of ``q``: refused when not unit (:meth:`configuration_vector`).
         self._quaternions = [("platform", self.platform_q + 3)] + ([("base", self.base_q + 3)] if moving_base else [])
         #: d(stroke coordinate)/d(b): 1 for prismatic variants, 1/P for the helical one.
         self.stroke_scale = 1.0 / design.pitch if spindle == "helical" else 1.0
@@ -154,13 +154,13 @@ class HexapodModel(ConstrainedDynamics):
             self._kkt_jacobian[18:, :6] = np.eye(6)
         # The closure points sit at the stroke joints' origins (tips) and at o_i on the platform joint (anchors).
         self._stroke_joints = [int(j) for j in self.leg_joints[:, 2]]
-        self._platform_joint = jp
+        self.platform_joint = jp
         for i in range(6):
             tip, anchor = m.frames[int(self.tip_frames[i])], m.frames[int(self.anchor_frames[i])]
             assert tip.parentJoint == self._stroke_joints[i] and tip.placement.isIdentity()
             assert anchor.parentJoint == jp and np.allclose(anchor.placement.translation, design.platform_anchors[i])
         # The compiled kernel's constants (hexapod_pin._kernels.tree): design geometry and tree indices.
-        self._kernel_constants = (
+        self.kernel_constants = (
             np.ascontiguousarray(design.platform_anchors, dtype=float),
             np.ascontiguousarray(design.base_anchors, dtype=float),
             np.ascontiguousarray(design.u_joint_rotations, dtype=float),
@@ -175,12 +175,10 @@ class HexapodModel(ConstrainedDynamics):
             int(self.base_q) if moving_base else -1,
             int(self.base_v) if moving_base else -1,
         )
-        c = self._kernel_constants
+        c = self.kernel_constants
         #: The same constants packed for the kernel's real-time entry points (see ``hexapod_pin._kernels.tree``).
-        self._cf = np.concatenate([c[0].ravel(), c[1].ravel(), c[2].ravel(), c[3].ravel(), [c[4], c[5]]])
-        self._ci = np.concatenate(
-            [c[7].ravel(), c[8].ravel(), [c[9], c[10], c[11], c[12], int(c[6]), self.nq, self.nv]]
-        )
+        self.cf = np.concatenate([c[0].ravel(), c[1].ravel(), c[2].ravel(), c[3].ravel(), [c[4], c[5]]])
+        self.ci = np.concatenate([c[7].ravel(), c[8].ravel(), [c[9], c[10], c[11], c[12], int(c[6]), self.nq, self.nv]])
         #: Where ``crba``'s matrix can be nonzero (:func:`mass_matrix_pattern`). After the constants, ``ci`` holds it
         #: as compressed rows twice: restricted to the columns where ``S_P`` can be nonzero (platform and legs), then
         #: to those of ``S_B`` (base and legs), then the range of ``S_P``'s rows: ``loop_kernel.mass_times``.
@@ -188,7 +186,7 @@ class HexapodModel(ConstrainedDynamics):
         legs = list(self.leg_v.ravel())
         rows_P = legs + list(range(self.platform_v, self.platform_v + 6))
         rows_B = legs + (list(range(self.base_v, self.base_v + 6)) if moving_base else [])
-        packed = [self._ci]
+        packed = [self.ci]
         for rows in (rows_P, rows_B):
             keep = np.zeros(self.nv, dtype=bool)
             keep[rows] = True
@@ -197,8 +195,8 @@ class HexapodModel(ConstrainedDynamics):
         lo, hi = min(rows_P), max(rows_P) + 1  # then the rows where S_P can be nonzero: one range in this tree
         assert sorted(rows_P) == list(range(lo, hi))
         packed += [[lo, hi]]
-        self._ci = np.concatenate(packed).astype(np.int64)
-        assert self._cf.shape == (CF_SIZE,) and self._ci.shape[0] > CI_SIZE + 2 * self.nv
+        self.ci = np.concatenate(packed).astype(np.int64)
+        assert self.cf.shape == (CF_SIZE,) and self.ci.shape[0] > CI_SIZE + 2 * self.nv
         # Bodies admissible one by one (masses, inertias up to MAX_MAGNITUDE) can still overflow the tree's mass
         # matrix (mass times lever arm squared): refuse such a design here rather than return infinite dynamics.
         if not np.isfinite(pin.crba(m, self.data, pin.neutral(m))).all():
@@ -218,7 +216,7 @@ class HexapodModel(ConstrainedDynamics):
         return f"HexapodModel({self.design.name!r}, spindle={self.spindle!r}, {base} base, nq={self.nq}, nv={self.nv})"
 
     # ------------------------------------------------------------------ configuration
-    def _configuration_vector(self, q: object, name: str = "q") -> np.ndarray:
+    def configuration_vector(self, q: object, name: str = "q") -> np.ndarray:
         """One tree configuration ``(nq,)``, checked (:func:`~hexapod_pin._checks.as_vector`) with unit free-flyer
         quaternions (:data:`QUATERNION_TOLERANCE`), else :class:`InputError` naming ``name``."""
         q = as_vector(q, name, self.nq)
@@ -229,7 +227,7 @@ class HexapodModel(ConstrainedDynamics):
         return q
 
     def _configuration_batch(self, q: object, name: str = "q") -> np.ndarray:
-        """Tree configurations ``(nq,)`` or ``(N, nq)`` as ``(N, nq)``, checked as :meth:`_configuration_vector`."""
+        """Tree configurations ``(nq,)`` or ``(N, nq)`` as ``(N, nq)``, checked as :meth:`configuration_vector`."""
         q = tree_batch(q, name, self.nq)
         for joint, i in self._quaternions:
             x = q[:, i : i + 4]
@@ -386,7 +384,7 @@ class HexapodModel(ConstrainedDynamics):
         c = np.ascontiguousarray
         tree_state_batch(
             rotation_matrix(p[:, 3:]), c(p[:, :3]), c(V), c(A), rotation_matrix(z[:, 3:]), c(z[:, :3]), c(Vb), c(Ab),
-            *self._kernel_constants, q, v, a, S_P, S_B, J_p, J_B, legs,
+            *self.kernel_constants, q, v, a, S_P, S_B, J_p, J_B, legs,
         )  # fmt: skip
         refuse_zero_length(legs[:, :, 0])  # its direction is undefined: the kernel's rows are NaN
         return q, v, a, S_P, S_B, J_p, J_B, legs
@@ -406,7 +404,7 @@ class HexapodModel(ConstrainedDynamics):
         tau[:, self.leg_v[:, 2]] = m / (self.design.pitch * self.stroke_scale)  # F = M / P, tau = F db/dcoord
         return tau
 
-    def _servo_torque_1(self, servo_moments: np.ndarray) -> np.ndarray:
+    def servo_torque_checked(self, servo_moments: np.ndarray) -> np.ndarray:
         """:meth:`servo_torque` for one validated sample ``(6,)`` (the integrators' inner loop)."""
         tau = np.zeros(self.nv)
         tau[self._stroke_v] = servo_moments * self._servo_scale
@@ -433,7 +431,7 @@ class HexapodModel(ConstrainedDynamics):
         Pinocchio's ``computeKineticEnergy`` and ``computePotentialEnergy`` (``- sum m_i g . c_i``, the same zero);
         both reject mimic joints, whose models sum ``1/2 v^T crba(q) v`` and the bodies' ``m g z`` instead.
         """
-        q, v = self._configuration_vector(q), as_vector(v, "v", self.nv)
+        q, v = self.configuration_vector(q), as_vector(v, "v", self.nv)
         m, d = self.model, self.data
         if self.spindle != "mimic":
             T, U = float(pin.computeKineticEnergy(m, d, q, v)), float(pin.computePotentialEnergy(m, d, q))
@@ -456,7 +454,7 @@ class HexapodModel(ConstrainedDynamics):
         (``computeMechanicalEnergy``) where the model allows it."""
         if self.spindle == "mimic":
             return sum(self.energy(q, v))
-        q, v = self._configuration_vector(q), as_vector(v, "v", self.nv)
+        q, v = self.configuration_vector(q), as_vector(v, "v", self.nv)
         E = float(pin.computeMechanicalEnergy(self.model, self.data, q, v))
         require_finite(E, "q, v: the energy")
         return E
@@ -465,8 +463,8 @@ class HexapodModel(ConstrainedDynamics):
         """The largest tip-anchor distance [m] of one tree configuration ``(nq,)``, by the compiled forward map of
         the joint coordinates (:func:`hexapod_pin._kernels.tree.closure_error`; :meth:`closure_error` is
         Pinocchio's forward kinematics, 20x slower, and a test checks that both agree)."""
-        q = self._configuration_vector(q)
-        c = self._kernel_constants
+        q = self.configuration_vector(q)
+        c = self.kernel_constants
         e = _closure_error_kernel(q, c[0], c[1], c[2], c[4], c[5], c[6], c[7], c[9], c[11])
         require_finite(e, "q: the closure error")
         return e

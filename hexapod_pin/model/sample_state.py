@@ -48,8 +48,8 @@ class SampleState:
         self.R, self.R_B = ws[o[8] : o[9]].reshape(3, 3), ws[o[9] : o[10]].reshape(3, 3)
         self.R[:], self.R_B[:] = np.eye(3), np.eye(3)
         self._zero6, self._zero3 = np.zeros(6), np.zeros(3)
-        self._constants = model._kernel_constants
-        self._cf, self._ci = model._cf, model._ci
+        self._constants = model.kernel_constants
+        self.cf, self.ci = model.cf, model.ci
         self._moving = model.moving_base
 
     def update(
@@ -110,6 +110,6 @@ class SampleState:
             )
         else:
             base_pose = base_twist = base_acceleration = z6
-        tree_state_poses(pose, twist, acceleration, base_pose, base_twist, base_acceleration, self._cf, self._ci,
+        tree_state_poses(pose, twist, acceleration, base_pose, base_twist, base_acceleration, self.cf, self.ci,
                          self.ws)  # fmt: skip
         return self

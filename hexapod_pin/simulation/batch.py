@@ -161,8 +161,8 @@ class _Batch:
         self.closure, self.energy, self.work = (np.zeros((B, K)) for _ in range(3))
         self.controlled = np.zeros(K, dtype=bool)
         self.clipped = np.zeros((B, 6), dtype=np.int64)
-        red = plant._reduced
-        self.red, self.cf, self.ci = red, red._cf, red._ci
+        red = plant.reduced
+        self.red, self.cf, self.ci = red, red.cf, red.ci
         self.rk = np.zeros((B, RK_SIZE))
         m = plant.model
         o = workspace_offsets(m.nq, m.nv)
@@ -181,7 +181,7 @@ class _Batch:
             type(c) is StabilizationTracking and c.internal is c0.internal for c in controllers
         )
         if self.fast:  # the controller's compiled halves batched around its rnea
-            st = c0.internal._sample.state
+            st = c0.internal.sample_dynamics.state
             self.c_ws = np.zeros((B, st.ws.size))
             oc = workspace_offsets(c0.internal.model.nq, c0.internal.model.nv)
             self.c_views = [(w[oc[0] : oc[1]], w[oc[1] : oc[2]], w[oc[2] : oc[3]]) for w in self.c_ws]
@@ -210,7 +210,7 @@ class _Batch:
         m, d, conv = p.model.model, p.model.data, p.model.crba_convention
         crba, rnea, rnea_all, pool = pin.crba, pin.rnea, pin.rneaInParallel, self.pool
         qr, vr, ar, nq, nv = self.q_rows, self.v_rows, self.a_rows, m.nq, m.nv
-        dt, rk4, pitch, limits = p.dt, p.integrator == "rk4", self.red._pitch, self.red.limits
+        dt, rk4, pitch, limits = p.dt, p.integrator == "rk4", self.red.pitch, self.red.limits
         rk, ws, cf, ci, table = self.rk, self.ws, self.cf, self.ci, self.table
         M_t, h_t, tq, tv, ta = self.M_t, self.h_t, self.tq, self.tv, self.ta
         cb = np.ones(B)
@@ -304,16 +304,16 @@ class _Batch:
         if self.fast and act.size:
             c0 = self.controllers[0]
             im = c0.internal
-            st = im._sample.state
+            st = im.sample_dynamics.state
             command_batch(act, k, self.r_pose, self.r_twist, self.r_acc, self.pose, self.twist, self.b_pose,
-                          self.b_twist, self.b_acc, self.K_P, self.K_D, im.leg_velocity_terms, st._cf, st._ci,
+                          self.b_twist, self.b_acc, self.K_P, self.K_D, im.leg_velocity_terms, st.cf, st.ci,
                           self.c_ws, self.cmd)  # fmt: skip
-            mm, dd, views, tau = im._m, im._d, self.c_views, self.c_tau
+            mm, dd, views, tau = im.model.model, im.model.data, self.c_views, self.c_tau
             for b in act:
                 tau[b] = pin.rnea(mm, dd, *views[b])
             u = np.zeros((len(self.controllers), 6))
-            if moments_batch(act, k, self.c_ws, st._ci, tau, im._body, self.twist, not im.leg_velocity_terms,
-                             im._pitch, u):  # fmt: skip
+            if moments_batch(act, k, self.c_ws, st.ci, tau, im.packed_body, self.twist, not im.leg_velocity_terms,
+                             im.pitch, u):  # fmt: skip
                 for b in act[~np.isfinite(u[act]).all(axis=1)]:
                     self.drop(b, t, "non-finite servo moments")
             return u

@@ -141,10 +141,10 @@ def simulate(
             progress(min(n_clamped, n) / n)
     # The reduced plant's fast path: each step checks its end state in the compiled code (rk_end's status), and
     # a sample records the state the last step returned in one compiled call (rk_observe).
-    red = plant._reduced if plant.formulation == "reduced" else None
+    red = plant.reduced if plant.formulation == "reduced" else None
     dt, integrator = plant.dt, plant.integrator
     if red is not None:
-        red_step, base_rows = red.step, plant._base_row_views
+        red_step, base_rows = red.step, plant.base_row_views
         last_row = len(base_rows) - 1
     for k in range(n_clamped, n + 1):
         t = k * Tc
@@ -206,7 +206,7 @@ def simulate(
             if red is not None and i + 2 <= last_row:  # the reduced step on the base table's rows (its grid)
                 q, v, dW = red_step(q, v, t + j * dt, u, *base_rows[i : i + 3], dt, integrator)
             else:
-                q, v, dW = plant._step(q, v, t + j * dt, u, base)
+                q, v, dW = plant.step_checked(q, v, t + j * dt, u, base)
             W += dW
             if red is not None:  # the compiled end-of-step check
                 status = red.rk[RK_STATUS]

@@ -146,9 +146,9 @@ class Plant:
         self._leg_q = m.leg_q.ravel()
         self._leg_v = m.leg_v.ravel()
         self._base_motion: Motion | None = None  # the motion tabulated by prepare_base, and its rows
-        self._base_row_views: list[np.ndarray] = []
+        self.base_row_views: list[np.ndarray] = []
         if formulation == "reduced":
-            self._reduced = ReducedDynamics(self.model)
+            self.reduced = ReducedDynamics(self.model)
 
     # ------------------------------------------------------------------ base and platform state
     def base_coordinates(self, base: Motion, t: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -166,27 +166,27 @@ class Plant:
         s = base.sample(np.arange(2 * n + 1) * (0.5 * self.dt))
         self._base_table = base_coordinates(s) if self.formulation == "tree" else None
         self._base_rows = base_rows(s)
-        self._base_row_views = list(self._base_rows)
+        self.base_row_views = list(self._base_rows)
         self._base_motion = base
 
     def _base_index(self, base: Motion, t: float, ahead: int = 0) -> int | None:
         """Index of ``t`` in the base table (``ahead`` more half-steps must be in it too), ``None`` off its grid."""
         i = round(t / (0.5 * self.dt))
         on_grid = abs(i * 0.5 * self.dt - t) < 1e-9 * self.dt
-        return i if self._base_motion is base and on_grid and i + ahead < len(self._base_row_views) else None
+        return i if self._base_motion is base and on_grid and i + ahead < len(self.base_row_views) else None
 
     def _base_at(self, base: Motion, t: float) -> np.ndarray:
         """The base row ``(24,)`` at ``t``: rotation, origin, twist and acceleration in {I} (tabulated on the grid)."""
         i = self._base_index(base, t)
         if i is not None:
-            return self._base_row_views[i]  # the same object for the same time (the reduced step's cache key)
+            return self.base_row_views[i]  # the same object for the same time (the reduced step's cache key)
         return base_rows(base.sample(t))[0]
 
     def platform_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The platform pose ``(6,)`` and twist ``[t_dot; omega]`` in {I} from a tree state ``q (nq,)``, ``v (nv,)``."""
         q, v = self._state(q, v)
         if self.formulation == "reduced":
-            return self._reduced.platform_pose_twist(q, v)
+            return self.reduced.platform_pose_twist(q, v)
         R = matrix_from_quaternion(q[self._pq + 3 : self._pq + 7])
         pose = np.concatenate([q[self._pq : self._pq + 3], cardan_angles(R)])
         twist = np.concatenate([R @ v[self._pv : self._pv + 3], R @ v[self._pv + 3 : self._pv + 6]])
@@ -195,13 +195,13 @@ class Plant:
     def _state(self, q: object, v: object) -> tuple[np.ndarray, np.ndarray]:
         """A tree state ``(q, v)`` checked (:func:`~hexapod_pin._checks.as_vector`; the arrays themselves when they
         are ``float64`` of the right shapes, so that the reduced step's identity cache still recognises them)."""
-        return self.model._configuration_vector(q), as_vector(v, "v", self.model.nv)
+        return self.model.configuration_vector(q), as_vector(v, "v", self.model.nv)
 
     def leg_lengths(self, q: np.ndarray) -> np.ndarray:
         """Leg lengths ``(6,)`` [m] from the tree's stroke coordinates ``q (nq,)``."""
-        q = self.model._configuration_vector(q)
-        if self.formulation == "reduced" and self._reduced.is_last(q):
-            return self._reduced.state.legs[:, 0].copy()
+        q = self.model.configuration_vector(q)
+        if self.formulation == "reduced" and self.reduced.is_last(q):
+            return self.reduced.state.legs[:, 0].copy()
         c = q[self.model.leg_q[:, 2]]
         if self.model.spindle == "helical":
             return self.design.leg_length_min + self.design.pitch * c
@@ -212,8 +212,8 @@ class Plant:
         self, q: np.ndarray, v: np.ndarray, servo_moments: np.ndarray, base_a: np.ndarray
     ) -> tuple[np.ndarray, float]:
         """Tree accelerations ``(nv,)`` and the power of servos and base [W] at one state."""
-        tau = self.model._servo_torque_1(servo_moments)
-        a, _, tau_base = self.model._constrained_dynamics(q, v, tau, base_a, self.baumgarte)
+        tau = self.model.servo_torque_checked(servo_moments)
+        a, _, tau_base = self.model.constrained_dynamics_checked(q, v, tau, base_a, self.baumgarte)
         power = float(tau @ v) + float(tau_base @ v[self._bv : self._bv + 6])
         return a, power
 
@@ -268,9 +268,9 @@ class Plant:
         t = as_scalar(t, "t")
         require_motion(base, "base")
         servo_moments = real_array(servo_moments, (6,), "servo_moments")  # the compiled step does not check bounds
-        return self._step(q, v, t, servo_moments, base)
+        return self.step_checked(q, v, t, servo_moments, base)
 
-    def _step(
+    def step_checked(
         self, q: np.ndarray, v: np.ndarray, t: float, servo_moments: np.ndarray, base: Motion
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """:meth:`step` of checked arguments (the simulation loop: its state is checked finite every step, the
@@ -278,10 +278,10 @@ class Plant:
         if self.formulation == "reduced":
             i = self._base_index(base, t, ahead=2)
             if i is not None:
-                b0, b1, b2 = self._base_row_views[i : i + 3]  # on the table's grid (the usual case)
+                b0, b1, b2 = self.base_row_views[i : i + 3]  # on the table's grid (the usual case)
             else:
                 b0, b1, b2 = (self._base_at(base, t + c * self.dt) for c in (0.0, 0.5, 1.0))
-            return self._reduced.step(q, v, t, servo_moments, b0, b1, b2, self.dt, self.integrator)
+            return self.reduced.step(q, v, t, servo_moments, b0, b1, b2, self.dt, self.integrator)
         dt = self.dt
         q, v = q.copy(), v.copy()
         if self.integrator == "euler":  # one evaluation per step; the work is first order like the scheme
@@ -333,7 +333,7 @@ class Plant:
         Stroke and U-joint limits from the tree coordinates; for the state the reduced formulation's last step
         returned, also the spherical-joint cone angles (the kernel computed them with the state).
         """
-        if self.formulation == "reduced" and self._reduced.is_last(q):
+        if self.formulation == "reduced" and self.reduced.is_last(q):
             return self._reduced_limits(q)
         d = self.design
         b = self.leg_lengths(q)
@@ -345,7 +345,7 @@ class Plant:
 
     def _reduced_limits(self, q: np.ndarray) -> WorkspaceError | None:
         """Every limit of the reduced step's last state, from its status and the kernel's per-leg values."""
-        red = self._reduced
+        red = self.reduced
         if red.status != STATUS_LIMIT:
             return None
         legs = red.state.legs
@@ -357,9 +357,9 @@ class Plant:
         Args:
             q: the tree configuration ``(nq,)``; pose, base_pose: the platform's and the base's ``(6,)`` in {I}.
         """
-        q = self.model._configuration_vector(q)
+        q = self.model.configuration_vector(q)
         pose, base_pose = as_vector(pose, "pose", 6), as_vector(base_pose, "base_pose", 6)
-        if self.formulation == "reduced" and self._reduced.is_last(q):
+        if self.formulation == "reduced" and self.reduced.is_last(q):
             return self._reduced_limits(q)
         d = self.design
         joint = self.check_joint_limits(q)

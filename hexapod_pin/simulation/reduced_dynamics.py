@@ -44,9 +44,9 @@ class ReducedDynamics:
         self.state = model.sample_state()
         self._m, self._d = model.model, model.data
         self._conv = model.crba_convention
-        self._cf, self._ci = model._cf, model._ci
+        self.cf, self.ci = model.cf, model.ci
         self._pq, self._pv = model.platform_q, model.platform_v
-        self._pitch = float(model.design.pitch)
+        self.pitch = float(model.design.pitch)
         d = model.design
         #: The limits each step's end state is checked against (:func:`~hexapod_pin._kernels.loop.rk_end`).
         self.limits = np.array(limit_bounds(d), float)  # the shared round-off allowance included
@@ -86,7 +86,7 @@ class ReducedDynamics:
     def observe(self, k: int, pose: np.ndarray, twist: np.ndarray, b: np.ndarray, closure: np.ndarray) -> None:
         """Row ``k`` of the records (pose, twist, leg lengths, closure error) for the state the last step returned,
         in one compiled call (:func:`~hexapod_pin._kernels.loop.rk_observe`)."""
-        if rk_observe(self.rk, self.state.ws, self._cf, self._ci, self._R, k, pose, twist, b, closure) < (
+        if rk_observe(self.rk, self.state.ws, self.cf, self.ci, self._R, k, pose, twist, b, closure) < (
             CARDAN_SINGULAR_COS
         ):
             cardan_angles(self._R)  # raises the SingularityError with its message
@@ -108,7 +108,7 @@ class ReducedDynamics:
         ``(q, v)`` are the arrays the last step returned, its end state (twist, tree state) is reused. The end
         state's status (finite, within the limits) is in :attr:`status` afterwards.
         """
-        rk, st, cf, ci = self.rk, self.state, self._cf, self._ci
+        rk, st, cf, ci = self.rk, self.state, self.cf, self.ci
         ws = st.ws
         last = self._last
         self._last = None  # rk and ws change below: valid again only at the end
@@ -119,7 +119,7 @@ class ReducedDynamics:
             rk[RK_X:RK_V] = x
             rk[RK_V:RK_XS] = V
             tree_state_rk(rk, RK_X, base0, cf, ci, ws)
-        rk_begin(rk, servo_moments, self._pitch)
+        rk_begin(rk, servo_moments, self.pitch)
         m, d, tq, tv, ta = self._m, self._d, st.q, st.v, st.a
         crba, rnea, conv = pin.crba, pin.rnea, self._conv
         # Each stage: the rates at the stage state, then the next stage state and its tree state (one compiled call)
