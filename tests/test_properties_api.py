@@ -31,6 +31,10 @@ EXCEPTIONS = {
         (ValueError,),
         lambda cls, text, value: cls(3, text, float(value), 0.0, float(value), (1,), "m"),
     ),
+    "LegInterferenceError": (  # a WorkspaceError: leg, partner (0..7: a leg or a plate), clearance, lower, index
+        (ValueError,),
+        lambda cls, text, value: cls(3, int(value) % 8 if math.isfinite(value) else 6, float(value), 0.005, (1,)),
+    ),
     "SingularityError": ((ValueError,), lambda cls, text, value: cls(text, text, float(value))),
     "ConvergenceError": (
         (RuntimeError,),
