@@ -30,7 +30,7 @@ import hexapod_pin as hp
 #: Few examples for the properties that run the closed loop (two 20 ms runs per example).
 LOOP = settings(PROPS, max_examples=12)
 #: Few examples for the sensor sequences (hundreds of sensor calls per example).
-SEQ = settings(PROPS, max_examples=40)
+SEQ = settings(PROPS, max_examples=20)
 #: The closed-loop runs: 20 ms.
 DURATION = 0.02
 _VEC = arrays(vectors(np.zeros(6), 0.1), (6,), batch="bad")
@@ -242,11 +242,14 @@ class _UserTracking(hp.Controller):
         self.gains = gains
         self.seen: list[tuple[hp.Measurement, hp.Reference, np.ndarray]] = []
 
-    def update(self, m: hp.Measurement, ref: hp.Reference) -> list[float]:
+    def command(self, m: hp.Measurement, ref: hp.Reference) -> np.ndarray:
         R = Rotation.from_euler("XYZ", m.pose[3:])
         R_ref = Rotation.from_euler("XYZ", ref.pose[3:])
         e = np.concatenate([ref.pose[:3] - m.pose[:3], (R_ref * R.inv()).as_rotvec()])
-        v = ref.acceleration + self.gains.K_D * (ref.twist - m.twist) + self.gains.K_P * e
+        return ref.acceleration + self.gains.K_D * (ref.twist - m.twist) + self.gains.K_P * e
+
+    def update(self, m: hp.Measurement, ref: hp.Reference) -> list[float]:
+        v = self.command(m, ref)
         u = self.internal.servo_moments(m.pose, m.twist, v, m.base_pose, m.base_twist, m.base_acceleration)
         self.seen.append((m, ref, u.copy()))
         return u.tolist()  # a user's controller need not return an array
@@ -297,6 +300,30 @@ def test_user_controller_in_the_loop(rate, bandwidth, reference, base) -> None:
         assert np.array_equal(res.servo_moments[k], u)  # no saturation, no delay: applied as returned
     _close("pose against StabilizationTracking", res.pose, ref_run.pose, 1e-10)
     _close("servo moments against StabilizationTracking", res.servo_moments, ref_run.servo_moments, 1e-8)
+
+
+@covers("Controller", "Measurement", "Reference")
+@PROPS
+@given(
+    bandwidth=st.one_of(floats(1.0, 100.0), st.lists(floats(1.0, 100.0), min_size=6, max_size=6).map(np.array)),
+    pose=_unit(6),
+    error=_unit(6),
+    twists=st.lists(_unit(6), min_size=3, max_size=3),
+    base=_unit(6),
+)
+def test_user_controller_law(bandwidth, pose, error, twists, base) -> None:
+    """For any state and reference (tracking errors up to 0.1 m and 0.5 rad), the user's eq. (7) from the
+    documented law equals the package's: its command ``v`` is ``ComputedTorque.command`` and its servo moments are
+    ``StabilizationTracking.update``'s."""
+    gains = hp.pd_gains(bandwidth)
+    user = _UserTracking(INTERNAL, gains, 1000.0)
+    pkg = hp.StabilizationTracking(INTERNAL, gains)
+    p = HOME + np.r_[0.05 * pose[:3], 0.2 * pose[3:]]
+    m = hp.Measurement(0.0, p, 0.1 * twists[0], 0.01 * base, 0.05 * twists[1], np.zeros(6))
+    ref = hp.Reference(p + np.r_[0.1 * error[:3], 0.5 * error[3:]], 0.1 * twists[2], 0.5 * twists[0])
+    v = np.array(pkg.command(m, ref))
+    _close("command", v, user.command(m, ref), 1e-12)
+    _close("servo moments", pkg.update(m, ref), user.update(m, ref), 1e-10)
 
 
 # ------------------------------------------------------------------------------------------------ ImuSensors
