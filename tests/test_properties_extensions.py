@@ -16,7 +16,6 @@ import dataclasses
 import math
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from properties.outcome import PROPS, bad, check_outcome, extreme, ok
@@ -190,11 +189,6 @@ def test_measurement(t: float, **kw) -> None:
 
 
 @covers("Measurement")
-@pytest.mark.xfail(
-    strict=True,
-    reason="Measurement checks its five vectors but not t: Measurement(t=nan (or inf, None, 'abc', [1.0, 2.0]), "
-    "...) is accepted and keeps the bad time",
-)
 @PROPS
 @given(t=scalars(floats(0.0, 10.0)))
 def test_measurement_time(t) -> None:

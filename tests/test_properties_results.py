@@ -13,7 +13,6 @@ import math
 import pickle
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from properties.outcome import PROPS, check_outcome, extreme, ok
@@ -348,12 +347,6 @@ def test_pd_gains_poles_any_damping(K_P, zeta) -> None:
 
 
 @covers("PDGains")
-@pytest.mark.xfail(
-    strict=True,
-    reason="PDGains(K_P=0.0, K_D=10**400) (or K_P=+-10**400) raises a foreign OverflowError (int too large to "
-    "convert to float) instead of an InputError; PDGains(K_P=0.0, K_D=np.complex128(0.5+0.5j)) is accepted "
-    "(K_D = 0.5, a ComplexWarning: the imaginary part dropped); text such as '1.5' is accepted as 1.5",
-)
 @PROPS
 @given(K_P=scalars(floats(0.0, 1e6)), K_D=scalars(floats(0.0, 1e4)))
 def test_pd_gains_constructor(K_P, K_D) -> None:
@@ -365,11 +358,6 @@ def test_pd_gains_constructor(K_P, K_D) -> None:
 
 
 @covers("PDGains")
-@pytest.mark.xfail(
-    strict=True,
-    reason="PDGains accepts gains beyond MAX_MAGNITUDE (1e150), which every other input refuses, and its poles "
-    "are then NaN (K_P = K_D = 1e308) or inf (K_D = 1e200): K_D**2 overflows in PDGains.poles",
-)
 @PROPS
 @given(
     K_P=st.one_of(st.sampled_from(EXTREME_SCALARS).map(extreme), floats(0.0, 1e6).map(ok)),

@@ -57,19 +57,28 @@ class PDGains:
 
     def __post_init__(self) -> None:
         for name in ("K_P", "K_D"):
-            try:
-                k = np.ascontiguousarray(np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (6,)))
-            except (TypeError, ValueError) as err:
-                raise InputError(f"{name}: expected a number or 6 numbers, got {getattr(self, name)!r}") from err
-            if not np.all(np.isfinite(k)) or np.any(k < 0.0):
-                raise InputError(f"{name}: expected finite values >= 0, got {k}")
-            object.__setattr__(self, name, k)
+            k = as_array(getattr(self, name), name, ())  # numbers only, finite, within MAX_MAGNITUDE
+            if k.shape not in ((), (6,)):
+                raise InputError(f"{name}: expected a number or 6 numbers, got shape {k.shape}")
+            if np.any(k < 0.0):
+                raise InputError(f"{name}: expected values >= 0, got {k}")
+            object.__setattr__(self, name, np.ascontiguousarray(np.broadcast_to(k, (6,)), dtype=float))
 
     @property
     def poles(self) -> np.ndarray:
-        """Closed-loop poles of ``s^2 + K_D s + K_P`` per DOF, ``(6, 2)`` complex [rad/s]."""
-        disc = np.sqrt((self.K_D**2 - 4.0 * self.K_P).astype(complex))
-        return np.stack([(-self.K_D + disc) / 2.0, (-self.K_D - disc) / 2.0], axis=-1)
+        """Closed-loop poles of ``s^2 + K_D s + K_P`` per DOF, ``(6, 2)`` complex [rad/s]: the one nearer zero
+        first. Real roots by the cancellation-free pair ``r = -(K_D + sqrt(K_D^2 - 4 K_P)) / 2``, ``K_P / r``."""
+        b, c = self.K_D, self.K_P
+        disc = b * b - 4.0 * c  # finite: both gains are within MAX_MAGNITUDE
+        out = np.empty((6, 2), dtype=complex)
+        real = disc >= 0.0
+        r = -(b + np.sqrt(np.where(real, disc, 0.0))) / 2.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            near = np.where(r != 0.0, c / r, 0.0)
+        s = np.sqrt(np.where(real, 0.0, -disc)) / 2.0
+        out[:, 0] = np.where(real, near, -b / 2.0 + 1j * s)
+        out[:, 1] = np.where(real, r, -b / 2.0 - 1j * s)
+        return out
 
 
 def pd_gains(bandwidth_hz: float | np.ndarray = DEFAULT_BANDWIDTH) -> PDGains:
@@ -105,6 +114,7 @@ class Measurement:
     base_acceleration: np.ndarray
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "t", as_scalar(self.t, "measurement.t"))
         names = ("pose", "twist", "base_pose", "base_twist", "base_acceleration")
         values = as_vectors(tuple(f"measurement.{n}" for n in names), tuple(getattr(self, n) for n in names))
         for n, v in zip(names, values, strict=True):
