@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import sample_workspace_poses
+from tree_state_oracle import tree_state_numpy
 
 from hexapod_pin import HexapodModel, InputError
 from hexapod_pin._kernels.loop import log3, pd_command
@@ -50,8 +51,9 @@ def test_compiled_tree_state_equals_numpy_and_constraint_paths(design, spindle, 
     p, V, A, z, Vb, Ab = _states(design, 30, 60, moving_base)
     base = {"base_pose": z, "base_twist": Vb, "base_acceleration": Ab} if moving_base else {}
     c = model.tree_state(p, V, A, **base, method="compiled")
-    for method in ("kinematic", "constraints"):
-        ref = model.tree_state(p, V, A, **base, method=method)
+    refs = {"numpy oracle": tree_state_numpy(model, p, V, A, z, Vb, Ab)}
+    refs["constraints"] = model.tree_state(p, V, A, **base, method="constraints")
+    for method, ref in refs.items():
         for field in ("q", "v", "a", "S_P", "S_B"):
             assert _close(getattr(c, field), getattr(ref, field)), (method, field)
 

@@ -1,10 +1,12 @@
-"""The closed-form leg kinematics of the tree state against Pinocchio's loop-closure constraints."""
+"""The closed-form leg kinematics of the tree state (compiled, and the tests' numpy oracle) against Pinocchio's
+loop-closure constraints."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from conftest import sample_workspace_poses
+from tree_state_oracle import tree_state_numpy
 
 from hexapod_pin import HexapodModel, InputError
 
@@ -14,7 +16,7 @@ REL_TOL = 1e-11
 
 @pytest.mark.parametrize("spindle", ["mimic", "helical", "armature"])
 @pytest.mark.parametrize("moving_base", [False, True])
-def test_kinematic_tree_state_equals_the_constraint_solution(design, spindle, moving_base):
+def test_closed_form_tree_state_equals_the_constraint_solution(design, spindle, moving_base):
     rng = np.random.default_rng(50)
     n = 40
     poses = sample_workspace_poses(design, n, seed=51, box=np.array([0.05, 0.05, 0.05, 0.1, 0.1, 0.1]))
@@ -27,12 +29,14 @@ def test_kinematic_tree_state_equals_the_constraint_solution(design, spindle, mo
             "base_acceleration": rng.normal(size=(n, 6)) * 5,
         }
     model = HexapodModel(design, spindle=spindle, moving_base=moving_base)
-    a = model.tree_state(poses, V, A, **base, method="kinematic")
+    a = tree_state_numpy(model, poses, V, A, *(base.get(k) for k in ("base_pose", "base_twist", "base_acceleration")))
     b = model.tree_state(poses, V, A, **base, method="constraints")
+    c = model.tree_state(poses, V, A, **base)  # the package's own: compiled
     for field in ("q", "v", "a", "S_P", "S_B"):
-        x, y = getattr(a, field), getattr(b, field)
+        x, y, w = getattr(a, field), getattr(b, field), getattr(c, field)
         scale = max(1.0, float(np.max(np.abs(y))))
         assert np.max(np.abs(x - y)) <= REL_TOL * scale, field
+        assert np.max(np.abs(w - y)) <= REL_TOL * scale, field
     # and the result satisfies the closures: zero closure error at q, K v = 0 checked through the constraint path.
     assert np.max(model.closure_error(a.q)) < 1e-12
 

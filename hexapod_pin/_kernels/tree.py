@@ -1,16 +1,21 @@
 """The compiled tree-state kernel: platform and base states to the tree's ``(q, v, a)`` and velocity maps.
 
 This is the closed-form loop-closure solution of :meth:`hexapod_pin.model.hexapod_model.HexapodModel.tree_state`
-(``method="kinematic"``, whose docstring and :meth:`~hexapod_pin.model.hexapod_model.HexapodModel._leg_rows` derive it),
-written leg by leg in scalar arithmetic and compiled with numba, for the single-sample loops of the controller and the
-plant (a few microseconds instead of about a millisecond of small numpy operations). The same formulas, one
-implementation per speed; ``tests/test_tree_kernel.py`` checks this kernel against the numpy path and against
-Pinocchio's constraint solve (``method="constraints"``) to 1e-12.
+(``method="compiled"``, its default), written leg by leg in scalar arithmetic and compiled with numba: the one
+implementation of the formula, used by the batch and the single-sample loops of the controller and the plant.
+``tests/test_tree_kernel.py`` and ``tests/test_tree_state.py`` hold it against Pinocchio's constraint solve
+(``method="constraints"``) and against a numpy oracle of the same closed form (``tests/tree_state_oracle.py``) to
+1e-11.
 
 Per leg ``i`` (all vectors in {I}): ``r = R o_i``, ``rho = R_B u_i``, ``b e = t + r - t_B - rho``; the U-joint
 angles from ``e`` in the mounting frame; ``w = v + omega x r - v_B - omega_B x rho``, ``b_dot = e . w``,
 ``s = e_dot - omega_B x e``, ``theta2_dot = x_L . s``, ``theta1_dot = -(y_L . s) / cos(theta2)``; the rows of the
-velocity maps ``S_P``, ``S_B`` and the drift ``c`` (the tree acceleration for ``A = A_B = 0``).
+velocity maps ``S_P``, ``S_B`` and the drift ``c`` (the tree acceleration for ``A = A_B = 0``). With the support
+frame ``R_L = R_IB R_BU Rx(theta1) Ry(theta2)`` (axes ``x_L, y_L``, ``z_L = e``) the U-joint turns the leg by
+``theta1_dot a1 + theta2_dot y_L`` relative to the base, ``a1 = c2 x_L + s2 e`` in the support frame, which gives
+the rates above; differentiating with ``A = A_B = 0``: ``s_dot = e_ddot - omega_B x e_dot``,
+``x_L_dot = omega_L x x_L`` (the same for ``y_L``) and
+``theta1_ddot = -(y_L_dot . s + y_L . s_dot) / c2 + theta1_dot theta2_dot tan(theta2)``.
 
 Also here: the rotation and quaternion conversions the kernel needs, the tree's own forward map of the joint
 coordinates (:func:`closure_error`), the limit test on the kernel's per-leg values (:func:`within_limits`), and

@@ -32,7 +32,7 @@ from ..description.urdf import urdf_string
 from ..design.hexapod import HexapodDesign
 from ..errors import DesignError, InputError, InputTypeError
 from ..kinematics.inverse import LegKinematics, inverse_kinematics, refuse_zero_length
-from ..rotations import cross, matrix_from_quaternion, rotation_matrix, skew
+from ..rotations import cross, matrix_from_quaternion, rotation_matrix
 from .arrays import free_flyer_q, free_flyer_rows, pose_batch, tree_batch
 from .constrained_dynamics import ConstrainedDynamics
 from .sample_state import SampleState
@@ -287,17 +287,16 @@ class HexapodModel(ConstrainedDynamics):
         base_twist: object | None = None,
         base_acceleration: object | None = None,
         *,
-        method: str = "kinematic",
+        method: str = "compiled",
     ) -> TreeState:
         """Tree state ``(q, v, a)`` and velocity maps from platform and base states; batch ``(N,)``.
 
-        Three exact methods give the same result (tests check it to 1e-12): ``"kinematic"`` (default) maps the
-        platform and base twists to the U-joint and stroke rates with the closed-form leg kinematics, vectorised
-        over the batch in numpy (see :meth:`_leg_rows`); ``"compiled"`` runs the same formulas compiled
-        (:mod:`hexapod_pin._kernels.tree`; about 3x faster here, where the numpy inverse kinematics still fills
-        ``legs``; the kernel alone is about 1 us per sample, see :class:`SampleState`); ``"constraints"`` solves
-        Pinocchio's closure constraints ``K v = 0``, ``K a + gamma = 0`` sample by sample (12 frame Jacobians and
-        accelerations each).
+        Two exact methods give the same result (a test checks it to 1e-11, and both against a numpy oracle of the
+        closed form in the tests): ``"compiled"`` (default) maps the platform and base twists to the U-joint and
+        stroke rates with the closed-form leg kinematics (:mod:`hexapod_pin._kernels.tree`, whose docstring derives
+        it; about 1 us per sample, see :class:`~hexapod_pin.model.sample_state.SampleState`); ``"constraints"``
+        solves Pinocchio's closure constraints ``K v = 0``, ``K a + gamma = 0`` sample by sample (12 frame
+        Jacobians and accelerations each), the independent path.
 
         Args:
             pose: platform poses ``(N, 6)`` in {I} [m, rad]; twist: ``[t_dot; omega]`` in {I}, ``(N, 6)``;
@@ -331,14 +330,8 @@ class HexapodModel(ConstrainedDynamics):
         free_flyer_rows(np.swapaxes(legs.R_IM, -1, -2), V, A, self.platform_v, S_P, a)
         if self.moving_base:
             free_flyer_rows(np.swapaxes(legs.R_IB, -1, -2), Vb, Ab, self.base_v, S_B, a)
-        if method == "kinematic":
-            self._leg_rows(legs, V, Vb, S_P, S_B, a)
-            v = np.einsum("nij,nj->ni", S_P, V) + np.einsum("nij,nj->ni", S_B, Vb)
-            lv = self._leg_v
-            a[:, lv] += np.einsum("nij,nj->ni", S_P[:, lv], A) + np.einsum("nij,nj->ni", S_B[:, lv], Ab)
-            return TreeState(q=q, v=v, a=a, S_P=S_P, S_B=S_B, legs=legs)
         if method != "constraints":
-            raise InputError(f"method: expected 'kinematic', 'compiled' or 'constraints', got {method!r}")
+            raise InputError(f"method: expected 'compiled' or 'constraints', got {method!r}")
         # Loop closures: K v = 0 and K a + gamma = 0, K = d(tip - anchor)/dq in {I} (18 x nv).
         lv = self._leg_v
         # Pass 1 (Pinocchio per sample): closure Jacobians. Then one batched solve for the leg rows of S.
@@ -468,78 +461,6 @@ class HexapodModel(ConstrainedDynamics):
         e = _closure_error_kernel(q, c[0], c[1], c[2], c[4], c[5], c[6], c[7], c[9], c[11])
         require_finite(e, "q: the closure error")
         return e
-
-    def _leg_rows(
-        self, legs: LegKinematics, V: np.ndarray, Vb: np.ndarray, S_P: np.ndarray, S_B: np.ndarray, a: np.ndarray
-    ) -> None:
-        """Fill the leg rows of ``S_P``, ``S_B`` and the leg drift accelerations of ``a`` (in place), in closed form.
-
-        With the support frame ``R_L = R_IB R_BU Rx(theta1) Ry(theta2)`` (axes ``x_L, y_L``, ``z_L = e``), the upper
-        joint's velocity relative to the U-joint centre ``w = W_P V - W_B V_B`` (``W = [I, -[arm]x]``) and
-        ``s = e_dot - omega_B x e`` (the leg direction's rate relative to the base):
-
-            b_dot = e . w,   theta2_dot = x_L . s,   theta1_dot = -(y_L . s) / cos(theta2),
-
-        because the U-joint turns the leg by ``theta1_dot a1 + theta2_dot y_L`` relative to the base, and
-        ``a1 = c2 x_L + s2 e`` in the support frame. Differentiating with ``A = A_B = 0`` gives the drift:
-        ``s_dot = e_ddot - omega_B x e_dot``, ``x_L_dot = omega_L x x_L`` (same for ``y_L``), and
-        ``theta1_ddot = -(y_L_dot . s + y_L . s_dot) / c2 + theta1_dot theta2_dot tan(theta2)``.
-        """
-        n = V.shape[0]
-        e, b = legs.unit_vectors, legs.b
-        r, rho = legs.platform_arms, legs.base_arms
-        th1, th2 = legs.u_joint_angles[..., 0], legs.u_joint_angles[..., 1]
-        c1, s1, c2, s2 = np.cos(th1), np.sin(th1), np.cos(th2), np.sin(th2)
-        R_IU = np.einsum("nij,kjl->nkil", legs.R_IB, self.design.u_joint_rotations)  # (n, 6, 3, 3)
-        a1 = R_IU[..., 0]
-        # x_L = R_IU Rx(th1) Ry(th2) e_x, y_L = R_IU Rx(th1) e_y.
-        x_U = np.stack([c2, s1 * s2, -c1 * s2], axis=-1)
-        y_U = np.stack([np.zeros_like(th1), c1, s1], axis=-1)
-        x_L = np.einsum("nkij,nkj->nki", R_IU, x_U)
-        y_L = np.einsum("nkij,nkj->nki", R_IU, y_U)
-        I3 = np.broadcast_to(np.eye(3), (n, 6, 3, 3))
-        W_P = np.concatenate([I3, -skew(r)], axis=-1)
-        W_B = np.concatenate([I3, -skew(rho)], axis=-1)
-        w = np.einsum("nkij,nj->nki", W_P, V) - np.einsum("nkij,nj->nki", W_B, Vb)
-        om, omB = V[:, None, 3:], Vb[:, None, 3:]
-        bd = np.sum(e * w, axis=-1)
-        ed = (w - bd[..., None] * e) / b[..., None]
-        sv = ed - cross(omB, e)
-        t2d = np.sum(x_L * sv, axis=-1)
-        t1d = -np.sum(y_L * sv, axis=-1) / c2
-        zero3 = np.zeros((n, 6, 3))
-        rows_P = np.stack(
-            [
-                -np.einsum("nki,nkij->nkj", y_L, W_P) / (b * c2)[..., None],
-                np.einsum("nki,nkij->nkj", x_L, W_P) / b[..., None],
-                np.einsum("nki,nkij->nkj", e, W_P),
-            ],
-            axis=2,
-        )  # (n, 6 legs, 3 joints, 6)
-        rows_B = np.stack(
-            [
-                (np.einsum("nki,nkij->nkj", y_L, W_B) / b[..., None] - np.concatenate([zero3, x_L], -1))
-                / c2[..., None],
-                -np.einsum("nki,nkij->nkj", x_L, W_B) / b[..., None] - np.concatenate([zero3, y_L], -1),
-                -np.einsum("nki,nkij->nkj", e, W_B),
-            ],
-            axis=2,
-        )
-        # Drift: w_dot, b_ddot, e_ddot, s_dot with A = A_B = 0.
-        wd = cross(om, cross(om, r)) - cross(omB, cross(omB, rho))
-        bdd = np.sum(ed * w, axis=-1) + np.sum(e * wd, axis=-1)
-        edd = (wd - bdd[..., None] * e - 2.0 * bd[..., None] * ed) / b[..., None]
-        sd = edd - cross(omB, ed)
-        om_L = omB + t1d[..., None] * a1 + t2d[..., None] * y_L
-        t2dd = np.sum(cross(om_L, x_L) * sv, axis=-1) + np.sum(x_L * sd, axis=-1)
-        t1dd = -(np.sum(cross(om_L, y_L) * sv, axis=-1) + np.sum(y_L * sd, axis=-1)) / c2 + t1d * t2d * s2 / c2
-        drift = np.stack([t1dd, t2dd, bdd], axis=-1)  # (n, 6, 3)
-        scale = np.array([1.0, 1.0, self.stroke_scale])
-        lv = self.leg_v  # (6, 3)
-        S_P[:, lv] = rows_P * scale[None, None, :, None]
-        if self.moving_base:  # a fixed base has no velocity to map (its twist is zero by construction)
-            S_B[:, lv] = rows_B * scale[None, None, :, None]
-        a[:, lv] = drift * scale
 
 
 def build_model(design: HexapodDesign, **kwargs: object) -> HexapodModel:
