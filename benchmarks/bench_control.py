@@ -4,7 +4,7 @@ Run: ``python benchmarks/bench_control.py [--repeats 200] [--out DIR]``.
 Target (issue): the eq. (7) step with the full model at most 20 x one ``pin.rnea`` on the same model.
 The step's right-hand side ``M A + M_B A_B + G + g`` is one tree inverse dynamics (one ``rnea``), see
 ``hexapod_pin.control.controllers``; the rest is compiled (``hexapod_pin._kernels.tree``,
-``hexapod_pin._kernels.loop``).
+``hexapod_pin._kernels.projections``, ``hexapod_pin._kernels.control``).
 """
 
 from __future__ import annotations

@@ -57,7 +57,7 @@ from scipy.integrate import solve_ivp
 
 import hexapod_pin
 from hexapod_pin import FixedPose, HexapodDesign, HexapodModel, Plant, forward_dynamics, inverse_dynamics
-from hexapod_pin._kernels.loop import RK_X, rk_begin, rk_end, rk_rates, tree_state_rk
+from hexapod_pin._kernels.plant_step import RK_X, rk_begin, rk_end, rk_rates, tree_state_rk
 from hexapod_pin.atomic_io import atomic_write, json_text
 from hexapod_pin.kinematics.inverse import inverse_kinematics
 from hexapod_pin.model import mjcf

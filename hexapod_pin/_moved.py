@@ -34,7 +34,6 @@ MOVED: dict[str, str] = {
     "hexapod_pin.interference_kernel": "hexapod_pin._kernels.interference",
     "hexapod_pin.isolation_1dof": "hexapod_pin.dynamics.isolation_1dof",
     "hexapod_pin.ladder": "hexapod_pin.studies.ladder",
-    "hexapod_pin.loop_kernel": "hexapod_pin._kernels.loop",
     "hexapod_pin.mjcf": "hexapod_pin.model.mjcf",
     "hexapod_pin.newton_euler": "hexapod_pin.dynamics.newton_euler",
     "hexapod_pin.payload": "hexapod_pin.design.payload",

@@ -408,7 +408,7 @@ def test_one_rnea_step_equals_the_assembled_terms(design, internal, kind):
 
 
 def test_the_compiled_6x6_solve_equals_numpy_and_refuses_a_singular_jacobian():
-    from hexapod_pin._kernels.loop import solve_transposed6
+    from hexapod_pin._kernels.linalg6 import solve_transposed6
 
     rng = np.random.default_rng(752)
     x = np.empty(6)
@@ -427,7 +427,7 @@ def test_the_compiled_6x6_solve_equals_numpy_and_refuses_a_singular_jacobian():
 def test_the_batched_forces_and_their_condition_number_equal_numpy():
     """``platform_forces_batch``: the forces as numpy's solve, the 1-norm condition number of ``J_p^T`` as
     ``np.linalg.cond(., 1)``, and ``inf`` (forces NaN) for an exactly singular ``J_p``."""
-    from hexapod_pin._kernels.loop import platform_forces_batch
+    from hexapod_pin._kernels.projections import platform_forces_batch
 
     rng = np.random.default_rng(753)
     n = 40

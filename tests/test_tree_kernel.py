@@ -9,7 +9,7 @@ from conftest import sample_workspace_poses
 from tree_state_oracle import tree_state_numpy
 
 from hexapod_pin import HexapodModel, InputError
-from hexapod_pin._kernels.loop import log3, pd_command
+from hexapod_pin._kernels.control import log3, pd_command
 from hexapod_pin._kernels.tree import (
     LEG_B,
     LEG_B_DOT,
@@ -230,7 +230,7 @@ def test_dynamics_read_the_models_gravity_at_call_time(design):
 def test_mass_matrix_is_zero_outside_its_pattern_and_the_sparse_products_are_exact(design, spindle, moving_base):
     """``crba`` is exactly zero where :func:`mass_matrix_pattern` says so (random states), the pattern is no larger
     than the tree's branches make it, and the compiled products over it equal the dense ones."""
-    from hexapod_pin._kernels.loop import mass_times, platform_transpose_times
+    from hexapod_pin._kernels.projections import mass_times, platform_transpose_times
     from hexapod_pin.model.tree import mass_matrix_pattern
 
     model = HexapodModel(design, spindle=spindle, moving_base=moving_base)

@@ -1,6 +1,6 @@
 """Compiled loops of the lockstep batch simulator (:mod:`hexapod_pin.simulation.batch`) over ``(B, ...)`` arrays.
 
-Each function applies one kernel of the single-case loop (:mod:`hexapod_pin._kernels.loop`,
+Each function applies one kernel of the single-case loop (:mod:`hexapod_pin._kernels.plant_step`,
 :mod:`hexapod_pin._kernels.tree`) to every active case of a batch, in one compiled call: the same functions on the
 same numbers in the same order, so that every case's arithmetic is the single-case run's, bit for bit (a test
 holds the batch equal to :func:`hexapod_pin.simulation.closed_loop.simulate` case by case). What the batch saves is the
@@ -16,31 +16,22 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .loop import (
-    RK_STATUS,
-    RK_X,
-    STATUS_OK,
-    pd_command,
-    rk_begin,
-    rk_end,
-    rk_observe,
-    rk_rates,
-    servo_moments_from_tree,
-    tree_state_rk,
-)
+from .control import pd_command
+from .plant_step import RK_STATUS, RK_X, STATUS_OK, rk_begin, rk_end, rk_observe, rk_rates, tree_state_rk
+from .projections import servo_moments_from_tree
 from .tree import tree_state_poses
 
 
 @njit(cache=True)
 def begin_batch(active, rk, servo_moments, pitch) -> None:
-    """:func:`~hexapod_pin._kernels.loop.rk_begin` per case (``servo_moments (B, 6)`` [N m])."""
+    """:func:`~hexapod_pin._kernels.plant_step.rk_begin` per case (``servo_moments (B, 6)`` [N m])."""
     for b in active:
         rk_begin(rk[b], servo_moments[b], pitch)
 
 
 @njit(cache=True)
 def rates_batch(active, rk, i, h_next, M_t, h_t, table, row, next_row, cf, ci, ws) -> None:
-    """:func:`~hexapod_pin._kernels.loop.rk_rates` of stage ``i`` per case: ``M_t (B, nv, nv)``, ``h_t (B, nv)``
+    """:func:`~hexapod_pin._kernels.plant_step.rk_rates` of stage ``i`` per case: ``M_t (B, nv, nv)``, ``h_t (B, nv)``
     the tree terms, the stage's base at ``table[b, row]`` and the next stage's at ``table[b, next_row]``."""
     for b in active:
         rk_rates(rk[b], i, h_next, M_t[b], h_t[b], table[b, row], table[b, next_row], cf, ci, ws[b])
@@ -60,7 +51,7 @@ def gather_batch(active, ws, nq, nv, q, v, a) -> None:
 
 @njit(cache=True)
 def end_batch(active, rk, dt, rk4, table, row, cf, ci, ws, limits, work) -> int:
-    """:func:`~hexapod_pin._kernels.loop.rk_end` per case, the end base at ``table[b, row]``; its work [J] into
+    """:func:`~hexapod_pin._kernels.plant_step.rk_end` per case, the end base at ``table[b, row]``; its work [J] into
     ``work (B,)``. Returns how many active cases ended the step with a status other than ``STATUS_OK``."""
     bad = 0
     for b in active:
@@ -79,7 +70,7 @@ def start_batch(active, rk, table, row, cf, ci, ws) -> None:
 
 @njit(cache=True)
 def observe_batch(active, rk, ws, cf, ci, k, pose, twist, legs, closure, cb) -> None:
-    """:func:`~hexapod_pin._kernels.loop.rk_observe` per case into row ``k`` of its records; ``cos(beta)`` into
+    """:func:`~hexapod_pin._kernels.plant_step.rk_observe` per case into row ``k`` of its records; ``cos(beta)`` into
     ``cb (B,)``."""
     R = np.empty((3, 3))
     for b in active:

@@ -20,7 +20,8 @@ the rates above; differentiating with ``A = A_B = 0``: ``s_dot = e_ddot - omega_
 Also here: the rotation and quaternion conversions the kernel needs, the tree's own forward map of the joint
 coordinates (:func:`closure_error`), the limit test on the kernel's per-leg values (:func:`within_limits`), and
 the packed entry points of the real-time loops (:func:`tree_state_poses`, :func:`tree_state_packed`).
-:mod:`hexapod_pin._kernels.loop` builds the controller's and the plant's compiled steps on them.
+:mod:`hexapod_pin._kernels.projections`, :mod:`~hexapod_pin._kernels.control` and
+:mod:`~hexapod_pin._kernels.plant_step` build the controller's and the plant's compiled steps on them.
 
 Outputs are written into caller-owned arrays (only small scratch arrays are allocated). Nothing here checks
 limits or values: the callers do (:mod:`hexapod_pin.kinematics.workspace`, the plant's checks).

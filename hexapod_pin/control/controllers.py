@@ -34,7 +34,8 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_array, as_positive, as_scalar, as_vectors, as_vectors_quick, require_finite
-from .._kernels.loop import add_body_velocity_terms, pd_command, servo_moments_from_tree
+from .._kernels.control import pd_command
+from .._kernels.projections import add_body_velocity_terms, servo_moments_from_tree
 from .._kernels.tree import rotation_from_cardan, tree_state_poses
 from ..design.hexapod import MAX_NAME_LENGTH, HexapodDesign, RigidBody
 from ..dynamics.platform import DynamicsResult, SampleDynamics, platform_dynamics
@@ -317,7 +318,7 @@ class InternalModel:
 
     def _platform_velocity_terms(self, pose: np.ndarray, twist: np.ndarray) -> np.ndarray:
         """Eq. (28)'s velocity terms of the platform alone: ``[m w x (w x s); w x (Theta_O w)]`` in {I}, ``(N, 6)``
-        (:func:`~hexapod_pin._kernels.loop.add_body_velocity_terms` per sample)."""
+        (:func:`~hexapod_pin._kernels.projections.add_body_velocity_terms` per sample)."""
         pose = np.ascontiguousarray(pose, dtype=float)
         twist = np.ascontiguousarray(twist, dtype=float)
         G = np.zeros((pose.shape[0], 6))
@@ -388,7 +389,7 @@ class ComputedTorque(Controller):
 
     def command(self, m: Measurement, ref: Reference) -> np.ndarray:
         """The new control variable ``v = A_ref + K_D e_dot + K_P e`` (eq. 5), ``(6,)``, with the error of
-        :func:`pose_error` (compiled: :func:`hexapod_pin._kernels.loop.pd_command`; reused buffer)."""
+        :func:`pose_error` (compiled: :func:`hexapod_pin._kernels.control.pd_command`; reused buffer)."""
         g = self.gains
         pd_command(ref.pose, ref.twist, ref.acceleration, m.pose, m.twist, g.K_P, g.K_D, self._command)
         return self._command

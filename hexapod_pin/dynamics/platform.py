@@ -19,8 +19,8 @@ differently to the base than to the platform), so ``M_B`` is kept separate.
 All functions take batches ``(N, 6)`` (or single samples ``(6,)``): the tree states come from the compiled
 closed-form kernel (:mod:`hexapod_pin._kernels.tree`) in one call; then each sample costs one ``crba`` (a Python
 loop), the whole batch's ``rnea`` is one ``rneaInParallel`` call, and the projections and servo forces are compiled
-(:mod:`hexapod_pin._kernels.loop`). With a moving base, gravity needs no call of its own (see
-:func:`~hexapod_pin._kernels.loop.platform_terms`). :class:`SampleDynamics` is the single-sample path of the
+(:mod:`hexapod_pin._kernels.projections`). With a moving base, gravity needs no call of its own (see
+:func:`~hexapod_pin._kernels.projections.platform_terms`). :class:`SampleDynamics` is the single-sample path of the
 real-time loops (controller, plant): no checks but shapes, reused buffers, one ``rnea`` for an inverse dynamics.
 """
 
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .._kernels.loop import platform_forces_batch, platform_terms, platform_terms_batch, project
+from .._kernels.projections import platform_forces_batch, platform_terms, platform_terms_batch, project
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError, SingularityError
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
@@ -194,8 +194,8 @@ def _check_singular(cond_1: np.ndarray, J_p: np.ndarray) -> None:
     number at or above :data:`~hexapod_pin.kinematics.singularity.PARALLEL_SINGULAR_COND`.
 
     ``cond_1 (N,)`` is the 1-norm condition number of ``J_p^T`` from the forces' LU
-    (:func:`~hexapod_pin._kernels.loop.platform_forces_batch`). Since ``cond_2 <= 6 cond_1`` for 6 x 6 matrices, a
-    sample with ``6 cond_1`` below the threshold is accepted as it is; only the others need the SVD.
+    (:func:`~hexapod_pin._kernels.projections.platform_forces_batch`). Since ``cond_2 <= 6 cond_1`` for 6 x 6
+    matrices, a sample with ``6 cond_1`` below the threshold is accepted as it is; only the others need the SVD.
     """
     doubt = np.flatnonzero(~(6.0 * cond_1 < PARALLEL_SINGULAR_COND))
     if doubt.size == 0:

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_count, as_non_negative, as_positive, as_scalar, as_vectors
-from .._kernels.loop import _lu_factor6, _lu_solve6
+from .._kernels.linalg6 import lu_factor6, lu_solve6
 from .._kernels.tree import rotation_from_cardan
 from ..control.controllers import Measurement
 from ..control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, STANDARD_GRAVITY
@@ -141,8 +141,8 @@ class EncoderPose:
         for _ in range(self.steps):
             legs_kernel(R, t, self._u, self._anchors, self._b, self._J)
             d = self._d
-            if _lu_factor6(self._J, self._piv):  # compiled, in place (J is rebuilt each step)
-                _lu_solve6(self._J, self._piv, b - self._b, d)
+            if lu_factor6(self._J, self._piv):  # compiled, in place (J is rebuilt each step)
+                lu_solve6(self._J, self._piv, b - self._b, d)
             else:
                 d[:] = np.nan
             if not math.isfinite(d @ d) or d @ d > 1e-2:  # a jump of 0.1 m or rad in a sample: no pose near

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from .._checks import as_array, as_count, as_positive, broadcast_batch, require_design
-from .._kernels.loop import _lu_factor6, _lu_solve6
+from .._kernels.linalg6 import lu_factor6, lu_solve6
 from .._kernels.tree import cardan_from_rotation, rotation_from_cardan
 from ..design.hexapod import HexapodDesign
 from ..errors import AssemblyModeError, ConvergenceError, InputError, SingularityError, WorkspaceError
@@ -284,7 +284,7 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
                     Js[i, j] = J[i, j] * (inv_L if j >= 3 else 1.0)
                     LU[i, j] = Js[i, j]
             d = 0.0
-            if _lu_factor6(LU, piv):
+            if lu_factor6(LU, piv):
                 d = 1.0
                 for i in range(6):
                     d *= LU[i, i] * (-1.0 if piv[i] != i else 1.0)
@@ -312,8 +312,8 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
             for i in range(6):
                 for j in range(6):
                     LU[i, j] = J[i, j]
-            _lu_factor6(LU, piv)
-            _lu_solve6(LU, piv, r, step)
+            lu_factor6(LU, piv)
+            lu_solve6(LU, piv, r, step)
             nt = math.sqrt(step[0] ** 2 + step[1] ** 2 + step[2] ** 2)
             nr = math.sqrt(step[3] ** 2 + step[4] ** 2 + step[5] ** 2)
             s = min(1.0, max_trans / max(nt, 1e-300), max_rot / max(nr, 1e-300))

@@ -181,7 +181,7 @@ class HexapodModel(ConstrainedDynamics):
         self.ci = np.concatenate([c[7].ravel(), c[8].ravel(), [c[9], c[10], c[11], c[12], int(c[6]), self.nq, self.nv]])
         #: Where ``crba``'s matrix can be nonzero (:func:`mass_matrix_pattern`). After the constants, ``ci`` holds it
         #: as compressed rows twice: restricted to the columns where ``S_P`` can be nonzero (platform and legs), then
-        #: to those of ``S_B`` (base and legs), then the range of ``S_P``'s rows: ``loop_kernel.mass_times``.
+        #: to those of ``S_B`` (base and legs), then the range of ``S_P``'s rows: ``_kernels.projections.mass_times``.
         self.mass_pattern = mass_matrix_pattern(m)
         legs = list(self.leg_v.ravel())
         rows_P = legs + list(range(self.platform_v, self.platform_v + 6))

@@ -36,7 +36,7 @@ from .._kernels.batch import (
     rates_batch,
     start_batch,
 )
-from .._kernels.loop import RK_SIZE, RK_STATUS, RK_V, RK_X, RK_XS, STATUS_OK
+from .._kernels.plant_step import RK_SIZE, RK_STATUS, RK_V, RK_X, RK_XS, STATUS_OK
 from .._kernels.tree import BASE_SIZE, workspace_offsets
 from ..control.controllers import Controller, Measurement, Reference, StabilizationTracking
 from ..errors import InputError, InputTypeError

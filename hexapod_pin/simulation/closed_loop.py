@@ -19,11 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_count, as_non_negative, as_positive, as_scalar
-from .._kernels.loop import (
-    RK_STATUS,
-    STATUS_NON_FINITE,
-    STATUS_OK,
-)
+from .._kernels.plant_step import RK_STATUS, STATUS_NON_FINITE, STATUS_OK
 from ..control.controllers import Controller, Measurement, Reference
 from ..errors import InputError, InputTypeError, SimulationError
 from ..kinematics.inverse import inverse_kinematics

@@ -36,9 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_non_negative, as_positive, as_scalar, as_vector, require_design, require_finite
-from .._kernels.loop import (
-    STATUS_LIMIT,
-)
+from .._kernels.plant_step import STATUS_LIMIT
 from .._kernels.tree import (
     BASE_SIZE,
     LEG_B,

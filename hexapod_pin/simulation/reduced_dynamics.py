@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .._kernels.loop import (
+from .._kernels.plant_step import (
     RK_SIZE,
     RK_STATUS,
     RK_V,
@@ -36,7 +36,7 @@ class ReducedDynamics:
 
     Each evaluation is four calls: the compiled tree state at the stage state, ``crba``, ``rnea`` and the compiled
     rates (platform acceleration, quaternion rate, the next stage state), on packed buffers
-    (:mod:`hexapod_pin._kernels.loop`: ``rk`` holds the step's state and stages, ``ws`` the tree state).
+    (:mod:`hexapod_pin._kernels.plant_step`: ``rk`` holds the step's state and stages, ``ws`` the tree state).
     """
 
     def __init__(self, model: HexapodModel) -> None:
@@ -48,7 +48,7 @@ class ReducedDynamics:
         self._pq, self._pv = model.platform_q, model.platform_v
         self.pitch = float(model.design.pitch)
         d = model.design
-        #: The limits each step's end state is checked against (:func:`~hexapod_pin._kernels.loop.rk_end`).
+        #: The limits each step's end state is checked against (:func:`~hexapod_pin._kernels.plant_step.rk_end`).
         self.limits = np.array(limit_bounds(d), float)  # the shared round-off allowance included
         self._R = np.eye(3)
         self.rk = np.zeros(RK_SIZE)
@@ -66,7 +66,8 @@ class ReducedDynamics:
 
     @property
     def status(self) -> float:
-        """The last step's end-state status (``loop_kernel.STATUS_*``: finite and within every limit, or not)."""
+        """The last step's end-state status (``_kernels.plant_step.STATUS_*``: finite and within every limit, or
+        not)."""
         return self.rk[RK_STATUS]
 
     def platform_pose_twist(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,7 +86,7 @@ class ReducedDynamics:
 
     def observe(self, k: int, pose: np.ndarray, twist: np.ndarray, b: np.ndarray, closure: np.ndarray) -> None:
         """Row ``k`` of the records (pose, twist, leg lengths, closure error) for the state the last step returned,
-        in one compiled call (:func:`~hexapod_pin._kernels.loop.rk_observe`)."""
+        in one compiled call (:func:`~hexapod_pin._kernels.plant_step.rk_observe`)."""
         if rk_observe(self.rk, self.state.ws, self.cf, self.ci, self._R, k, pose, twist, b, closure) < (
             CARDAN_SINGULAR_COS
         ):
