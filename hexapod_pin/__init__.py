@@ -46,10 +46,11 @@ from .kinematics.singularity import SingularityReport, singularity_measures
 from .kinematics.workspace import LegInterferenceError, WorkspaceReport, check_pose, workspace_margins
 from .model.hexapod_model import HexapodModel, build_model
 from .rotations import cardan_angles, rotation_matrix
+from .simulation.base_noise import BandLimitedNoise
 from .simulation.closed_loop import simulate
 from .simulation.plant import Plant
 from .simulation.results import SimulationResult
-from .simulation.trajectories import BandLimitedNoise, Circle, FixedPose, Motion, MotionSample, Sinusoid
+from .simulation.trajectories import Circle, FixedPose, Motion, MotionSample, Sinusoid
 
 _moved.install()  # the flat layout's module paths, with a DeprecationWarning
 

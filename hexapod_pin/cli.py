@@ -211,7 +211,7 @@ def cmd_simulate(args: argparse.Namespace, rest: list[str]) -> int:
 def _read_result(path: Path):
     """A study's result for ``--result``: its ``data.npz`` (or the study folder), checked against the folder's
     manifest (every file it lists present and unchanged) before it is read."""
-    from .atomic_io import check_folder
+    from .output_folder import check_folder
     from .simulation.results import SimulationResult
 
     if path.is_dir():

@@ -15,7 +15,7 @@ from hexapod_pin.control.controllers import Measurement
 from hexapod_pin.control.sensors import ImuSensors
 from hexapod_pin.design.hexapod import HexapodDesign
 from hexapod_pin.estimation import EstimatorSensors
-from hexapod_pin.simulation.trajectories import BandLimitedNoise
+from hexapod_pin.simulation.base_noise import BandLimitedNoise
 
 
 def main() -> None:

@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from hexapod_pin.atomic_io import OutputFolder, atomic_write, json_text
+from hexapod_pin.atomic_io import atomic_write, json_text
 from hexapod_pin.design.hexapod import HexapodDesign
 from hexapod_pin.identification import identify, optimise_excitation, payload_errors, simulate_identification_run
+from hexapod_pin.output_folder import OutputFolder
 
 NOISE_LEVELS = (0.0025, 0.005, 0.01, 0.02)
 LENGTHS_S = (2.0, 5.0, 10.0, 20.0)

@@ -18,11 +18,12 @@ import dataclasses
 import time
 from pathlib import Path
 
-from hexapod_pin.atomic_io import OutputFolder, atomic_write, json_text
+from hexapod_pin.atomic_io import atomic_write, json_text
 from hexapod_pin.control.controllers import InternalModel
 from hexapod_pin.design.hexapod import HexapodDesign
 from hexapod_pin.identification import payload_errors
 from hexapod_pin.identification.procedure import run_identification
+from hexapod_pin.output_folder import OutputFolder
 from hexapod_pin.studies.paper import StudyConfig, run_study
 
 RUNGS = {"1 ideal": {"model": "full"}, "3 + one-sample delay": {"model": "reduced", "delay_samples": 1}}

@@ -14,16 +14,9 @@ import numpy as np
 import pytest
 
 from hexapod_pin import HexapodDesign, SimulationResult, save_design
-from hexapod_pin.atomic_io import (
-    MANIFEST,
-    OutputFolder,
-    atomic_write,
-    check_file,
-    check_folder,
-    json_text,
-    read_manifest,
-)
+from hexapod_pin.atomic_io import atomic_write, json_text
 from hexapod_pin.errors import InputError, ResultFileError
+from hexapod_pin.output_folder import MANIFEST, OutputFolder, check_file, check_folder, read_manifest
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -13,7 +13,7 @@ from hexapod_pin.errors import InputError, InputTypeError
 from hexapod_pin.estimation import EstimatorSensors, Readings, RigSensors, StateEstimator
 from hexapod_pin.estimation.model import base_index, platform_index, state_scale
 from hexapod_pin.rotations import cardan_angles, rotation_matrix
-from hexapod_pin.simulation.trajectories import BandLimitedNoise
+from hexapod_pin.simulation.base_noise import BandLimitedNoise
 from hexapod_pin.studies.paper import StudyConfig, run_study
 
 

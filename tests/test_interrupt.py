@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from hexapod_pin.atomic_io import MANIFEST, check_folder
+from hexapod_pin.output_folder import MANIFEST, check_folder
 from hexapod_pin.studies.command import main
 from hexapod_pin.studies.paper import StudyConfig, run_study, write_outputs
 

@@ -22,7 +22,17 @@ PACKAGE = Path(__file__).resolve().parents[1] / "hexapod_pin"
 #: stands for that subpackage and every module in it).
 LAYERS: dict[str, tuple[str, ...]] = {
     # numbers, errors, files, the former module paths, the compiled kernels: no physics above them
-    "foundation": ("errors", "_numbers", "_version", "_entry", "_moved", "constants", "atomic_io", "_kernels.*"),
+    "foundation": (
+        "errors",
+        "_numbers",
+        "_version",
+        "_entry",
+        "_moved",
+        "constants",
+        "atomic_io",
+        "output_folder",
+        "_kernels.*",
+    ),
     # a hexapod's data: bodies, the dataclass, the reference design, files; rotations and input checks on designs
     "design": ("design.*", "_checks", "rotations"),
     # the generated URDF (the open tree and its collision geometry)

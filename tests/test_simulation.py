@@ -30,8 +30,9 @@ from hexapod_pin import (
 )
 from hexapod_pin.control.controllers import Controller
 from hexapod_pin.kinematics.inverse import inverse_kinematics
+from hexapod_pin.simulation.base_noise import tilt_for_border_displacement
 from hexapod_pin.simulation.closed_loop import SimulationError
-from hexapod_pin.simulation.trajectories import Motion, tilt_for_border_displacement
+from hexapod_pin.simulation.trajectories import Motion
 
 # ---------------------------------------------------------------------------------------------- tolerances
 #: Perfect model, control rate = plant rate: what is left is the zero-order hold, first order in the period;

@@ -10,14 +10,8 @@ from scipy.optimize import minimize_scalar
 from hexapod_pin import InputError
 from hexapod_pin.design.reference import BASE_PLATE_RADIUS
 from hexapod_pin.kinematics.inverse import twist_from_pose_rate
-from hexapod_pin.simulation.trajectories import (
-    BandLimitedNoise,
-    Circle,
-    FixedPose,
-    MotionSample,
-    Sinusoid,
-    tilt_for_border_displacement,
-)
+from hexapod_pin.simulation.base_noise import BandLimitedNoise, tilt_for_border_displacement
+from hexapod_pin.simulation.trajectories import Circle, FixedPose, MotionSample, Sinusoid
 
 #: Central differences with h = 1e-6 s: truncation ~ h^2 |x'''| / 6 ~ 1e-9 for the fastest motion here (5 Hz
 #: noise), round-off ~ eps |x| / h ~ 2e-10 on O(1) poses; errors are relative to max(1, |derivative|).

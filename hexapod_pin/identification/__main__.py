@@ -17,9 +17,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .._entry import ArgumentParser, run_entry
-from ..atomic_io import check_replaceable, json_text
+from ..atomic_io import json_text
 from ..design.files import load_design
 from ..design.hexapod import HexapodDesign
+from ..output_folder import check_replaceable
 from .procedure import run_identification, write_identification
 from .record import DEFAULT_ENCODER_COUNTS, DEFAULT_TORQUE_NOISE, IdentificationRecord
 

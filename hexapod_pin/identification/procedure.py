@@ -15,10 +15,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .._checks import as_count, as_non_negative, as_positive, require_design
-from ..atomic_io import OutputFolder, atomic_write, json_text
+from ..atomic_io import atomic_write, json_text
 from ..design.files import design_to_toml
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError
+from ..output_folder import OutputFolder
 from .estimation import IdentificationResult, identify, payload_errors
 from .excitation import ExcitationResult, optimise_excitation
 from .record import DEFAULT_ENCODER_COUNTS, DEFAULT_TORQUE_NOISE, IdentificationRecord, simulate_identification_run

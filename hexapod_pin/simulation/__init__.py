@@ -1,6 +1,7 @@
 """Motions, the constrained forward-dynamics plant, the closed loop, its batch and its results (paper section 7).
 
-- :mod:`.trajectories`: the base motions and references (``Motion`` and its kinds);
+- :mod:`.trajectories`: the base motions and references (``Motion`` and its kinds); :mod:`.base_noise`: the
+  band-limited base noise of study 1;
 - :mod:`.plant`: the plant, constrained forward dynamics of the open tree with its loop closures;
   :mod:`.reduced_dynamics`: its default (reduced) formulation;
 - :mod:`.closed_loop`: :func:`simulate`, the controller, the sensors and a reference around the plant;

@@ -11,8 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic_io import as_path, check_file, save_npz
+from ..atomic_io import as_path, save_npz
 from ..errors import ResultFileError
+from ..output_folder import check_file
 
 #: The arrays of a result file: name -> (trailing shape, dtype kind: "f" float, "b" bool).
 ARRAYS: dict[str, tuple[tuple[int, ...], str]] = {

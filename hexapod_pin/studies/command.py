@@ -16,9 +16,10 @@ from pathlib import Path
 from tqdm import tqdm
 
 from .._entry import EXIT_CHECK_FAILED, ArgumentParser, run_entry, say
-from ..atomic_io import check_replaceable, json_text
+from ..atomic_io import json_text
 from ..design.files import load_design
 from ..design.hexapod import HexapodDesign
+from ..output_folder import check_replaceable
 from .ladder import run_ladder, run_rate_sweep
 from .paper import SENSORS, StudyConfig, run_study, write_outputs
 

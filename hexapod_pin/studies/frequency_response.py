@@ -21,8 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from .._entry import ArgumentParser, run_entry
-from ..atomic_io import OutputFolder, atomic_write, check_replaceable, json_text, save_figure
+from ..atomic_io import atomic_write, json_text, save_figure
 from ..design.hexapod import HexapodDesign
+from ..output_folder import OutputFolder, check_replaceable
 from .paper import StudyConfig, run_study
 
 DOF_NAMES = ("x", "y", "z", "alpha", "beta", "gamma")
@@ -46,7 +47,7 @@ def _excitation_config(
 
 
 def _run(job: dict) -> tuple[int, bool, np.ndarray, np.ndarray]:
-    from ..simulation.trajectories import BandLimitedNoise
+    from ..simulation.base_noise import BandLimitedNoise
 
     job = dict(job)
     dof, period, f_min = job.pop("_dof"), job.pop("_period"), job.pop("_f_min")

@@ -29,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic_io import OutputFolder, atomic_write, json_text, save_figure
+from ..atomic_io import atomic_write, json_text, save_figure
 from ..design.hexapod import HexapodDesign
+from ..output_folder import OutputFolder
 from .paper import PAPER, StudyConfig, run_study, write_outputs
 
 RUNGS: dict[str, dict] = {

@@ -30,15 +30,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic_io import OutputFolder, atomic_write, json_text, save_figure
+from ..atomic_io import atomic_write, json_text, save_figure
 from ..control.controllers import InternalModel, Measurement, StabilizationTracking, pd_gains, perturbed_payload
 from ..control.sensors import ImuSensors, PredictiveSensors
 from ..design.hexapod import HexapodDesign
 from ..errors import SimulationError, WorkspaceError
+from ..output_folder import OutputFolder
+from ..simulation.base_noise import BandLimitedNoise, tilt_for_border_displacement
 from ..simulation.closed_loop import simulate
 from ..simulation.plant import Plant
 from ..simulation.results import SimulationResult
-from ..simulation.trajectories import BandLimitedNoise, Circle, FixedPose, Motion, tilt_for_border_displacement
+from ..simulation.trajectories import Circle, FixedPose, Motion
 
 #: The paper's figures, for the side-by-side tables.
 PAPER = {

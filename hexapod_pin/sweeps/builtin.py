@@ -141,8 +141,9 @@ def closed_loop_run(study: str, params: Mapping[str, Any], context: CaseContext,
 def _case_setup(study: str, params: Mapping[str, Any], context: CaseContext, default_kind: str):
     """``(config, plant, internal, base)`` of :func:`closed_loop_run`'s case (``base`` ``None``: the noise)."""
     from ..design.reference import BASE_PLATE_RADIUS
+    from ..simulation.base_noise import tilt_for_border_displacement
     from ..simulation.plant import Plant
-    from ..simulation.trajectories import Sinusoid, tilt_for_border_displacement
+    from ..simulation.trajectories import Sinusoid
     from ..studies.paper import study_internal_model
 
     config = study_config(study, params, context.seed, default_kind)

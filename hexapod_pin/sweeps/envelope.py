@@ -29,9 +29,10 @@ from typing import Any
 import numpy as np
 
 from .._entry import ArgumentParser, run_entry
-from ..atomic_io import OutputFolder, atomic_write, check_replaceable, json_text, save_npz
+from ..atomic_io import atomic_write, json_text, save_npz
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError
+from ..output_folder import OutputFolder, check_replaceable
 from ..studies.envelope import ENVELOPE_DOFS, LIMIT_LABELS, LIMITS, EnvelopeScreen, screen_envelope
 
 #: The realistic rungs of the closed loop (:data:`hexapod_pin.studies.ladder.RUNGS`).
