@@ -32,7 +32,13 @@ import numpy as np
 from ._checks import as_array, require_design
 from .design import HexapodDesign
 from .errors import AssemblyModeError, InputError
-from .kinematics import check_pose_array, inverse_kinematics, leg_lengths_and_jacobian, scaled_jacobian
+from .kinematics import (
+    LegKinematics,
+    check_pose_array,
+    inverse_kinematics,
+    leg_lengths_and_jacobian,
+    scaled_jacobian,
+)
 from .rotations import exp_so3, rotation_matrix
 from .study_solver import GENERIC_SOLUTION_COUNT, check_architecture_once, solve_geometry
 
@@ -132,14 +138,14 @@ def _cardan(R: np.ndarray) -> np.ndarray:
     )
 
 
-def _polish(design: HexapodDesign, b: np.ndarray, poses: np.ndarray, base_pose: np.ndarray | None) -> np.ndarray:
+def _polish(design: HexapodDesign, b: np.ndarray, poses: np.ndarray, base_pose: np.ndarray | None):
     """Newton on SE(3) (as the forward kinematics) for poses whose residual exceeds :data:`MODE_TOLERANCE`; at most
-    three steps. Returns the residuals ``(K,)`` [m]; updates ``poses`` in place."""
+    three steps. Returns the residuals ``(K,)`` [m] and the inverse kinematics at the polished poses (which
+    :func:`_flags` reads); updates ``poses`` in place."""
     for _ in range(4):
         bl, J = leg_lengths_and_jacobian(design, poses, base_pose)
         r = b - bl
-        res = np.max(np.abs(r), axis=-1)
-        todo = res > 0.1 * MODE_TOLERANCE
+        todo = np.max(np.abs(r), axis=-1) > 0.1 * MODE_TOLERANCE
         if not np.any(todo):
             break
         try:
@@ -149,15 +155,15 @@ def _polish(design: HexapodDesign, b: np.ndarray, poses: np.ndarray, base_pose: 
         R = np.einsum("kij,kjl->kil", exp_so3(step[:, 3:]), rotation_matrix(poses[todo, 3:]))
         poses[todo, :3] += step[:, :3]
         poses[todo, 3:] = _cardan(R)
-    return np.max(np.abs(b - leg_lengths_and_jacobian(design, poses, base_pose)[0]), axis=-1)
-
-
-def _flags(design: HexapodDesign, poses: np.ndarray, base_pose: np.ndarray | None):
-    """Of the poses ``(K, 6)``: every leg within its stroke, every U-joint and spherical joint within its limit
-    (``(K,)`` bool each), the scaled ``cond(J_p)`` and the sign of the scaled ``det J_p`` ``(K,)``: the definitions
-    of :func:`hexapod_pin.workspace.workspace_margins` (a test holds them equal), from one inverse kinematics and
-    without its leg-clearance test, which the flags do not report."""
     legs = inverse_kinematics(design, poses, base_pose)
+    return np.max(np.abs(b - legs.b), axis=-1), legs
+
+
+def _flags(design: HexapodDesign, legs: LegKinematics):
+    """Of the poses of ``legs`` (their inverse kinematics, ``K`` poses): every leg within its stroke, every U-joint
+    and spherical joint within its limit (``(K,)`` bool each), the scaled ``cond(J_p)`` and the sign of the scaled
+    ``det J_p`` ``(K,)``: the definitions of :func:`hexapod_pin.workspace.workspace_margins` (a test holds them
+    equal), without its leg-clearance test, which the flags do not report."""
     stroke = np.minimum(legs.b - design.leg_length_min, design.leg_length_max - legs.b)
     u = design.u_joint_limit - np.max(np.abs(legs.u_joint_angles), axis=-1)
     s = design.spherical_joint_limit - legs.spherical_joint_angles
@@ -208,8 +214,8 @@ def assembly_modes(
     poses = np.concatenate([sol.t, _cardan(sol.R)], axis=-1) if len(sol.t) else np.zeros((0, 6))
     L = design.characteristic_length
     if len(poses):
-        residual = _polish(design, bb, poses, z)
-        in_stroke, joints, cond, det_sign = _flags(design, poses, z)
+        residual, legs = _polish(design, bb, poses, z)
+        in_stroke, joints, cond, det_sign = _flags(design, legs)
         distance = se3_distance(poses, g, L) if g is not None else None
         order = np.argsort(distance, kind="stable") if g is not None else np.argsort(-poses[:, 2], kind="stable")
         well = cond <= design.max_condition_number

@@ -597,6 +597,12 @@ def same_points(key, tol, out) -> None:
 
 
 @njit(cache=True)
+def _cabs(a) -> float:
+    """``|a|`` as ``sqrt(re^2 + im^2)`` (the library's ``hypot`` is several times slower; no overflow here)."""
+    return math.sqrt(a.real * a.real + a.imag * a.imag)
+
+
+@njit(cache=True)
 def reciprocal_conditions(z, par, c, out) -> None:
     """Reciprocal 1-norm condition numbers ``1 / (|F_z|_1 |F_z^-1|_1)`` ``out (n,)`` at the points ``z (n, 8)`` (0
     where ``F_z`` is singular); within a factor 8 of the 2-norm one."""
@@ -611,7 +617,7 @@ def reciprocal_conditions(z, par, c, out) -> None:
         for j in range(N):
             s = 0.0
             for k in range(N):
-                s += abs(J[k, j])
+                s += _cabs(J[k, j])
             na = max(na, s)
         out[i] = 0.0
         if na == 0.0 or not _lu_factor(J, piv):
@@ -623,6 +629,6 @@ def reciprocal_conditions(z, par, c, out) -> None:
             _lu_apply(J, piv, e, x)
             s = 0.0
             for k in range(N):
-                s += abs(x[k])
+                s += _cabs(x[k])
             ni = max(ni, s)
         out[i] = 1.0 / (na * ni) if ni > 0.0 and math.isfinite(ni) else 0.0

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import homotopy_endpoints as he
 from . import homotopy_kernel as hk
 from .errors import DesignError
 from .homotopy_rk4 import track_paths_rk4
@@ -186,11 +187,6 @@ def _track(
     f = track_paths_rk4 if rk4 else hk.track_paths
     tol = PREDICTOR_TARGET * (1e-2 if tight else 1.0)
     f(np.ascontiguousarray(starts), par0, par1, c, complex(gamma), ends, status, steps, rejects, 2000, 1e-10, tol)
-    # an endpoint must solve the target system (the final Newton polish converged)
-    res = np.empty(n)
-    hk.residual_norms(ends, status, par1, c, res)
-    bad = (status == hk.TRACK_OK) & ~(res <= 1e-8 * (1.0 + np.linalg.norm(ends, axis=1)) ** 2)
-    status[bad] = hk.TRACK_MIN_STEP
     return ends, status, steps
 
 
@@ -221,13 +217,6 @@ def _distinct(z: np.ndarray) -> np.ndarray:
     same = _same(z)
     first = np.argmax(same, axis=1)  # the first index equal to each point
     return np.flatnonzero(first == np.arange(len(z)))
-
-
-def _finite(z: np.ndarray) -> np.ndarray:
-    """Endpoints that are finite poses: not at the isotropic ``e . e = 0`` (:data:`homotopy_kernel.AT_INFINITY`)."""
-    ee = np.abs(np.sum(z[:, :4] ** 2, axis=1))
-    size = np.linalg.norm(z[:, :4], axis=1) * np.linalg.norm(z[:, 4:], axis=1)
-    return np.all(np.isfinite(z), axis=1) & (size < hk.AT_INFINITY * ee)
 
 
 @dataclass(frozen=True)
@@ -263,36 +252,27 @@ def track_all(
     reruns, n_infinite, failed = 0, 0, 0
     for r in range(MAX_RERUNS + 1):
         ends, status, _ = _track(S.z, S.par, par1, S.c, g[(gamma_index + r) % len(g)], rk4)
-        redo = _redo(ends, status)
-        if np.any(redo):  # the same paths, smaller steps
+        redo, fin = np.empty(len(ends), dtype=np.bool_), np.empty(len(ends), dtype=np.bool_)
+        # an endpoint must solve the target system; failed paths and colliding good ones are redone
+        failed, n_div, n_inf = he.check_round(ends, status, par1, S.c, DISTINCT_TOL, redo, fin)
+        if failed:  # the same paths, smaller steps
             bi = np.flatnonzero(redo)
             e2, s2, _ = _track(S.z[bi], S.par, par1, S.c, g[(gamma_index + r) % len(g)], rk4, tight=True)
             ends[bi], status[bi] = e2, s2
-        redo = _redo(ends, status)
-        good = (status == hk.TRACK_OK) & ~redo
-        fin = good & _finite(ends)
+            failed, n_div, n_inf = he.check_round(ends, status, par1, S.c, DISTINCT_TOL, redo, fin)
         pool.append(ends[fin])
         # a generic path can pass near the patch's hyperplane and run off: a fresh round finds its solution; a
         # design with fewer finite solutions sends many paths to infinity on every gamma, and is left alone
-        few_lost = 0 < np.count_nonzero(status == hk.TRACK_DIVERGED) <= MAX_LOST
-        n_infinite = int(np.count_nonzero((status == hk.TRACK_DIVERGED) | (good & ~fin)))
-        failed = int(np.count_nonzero(redo))
-        zs = np.concatenate(pool)
-        zs = zs[_distinct(zs)]
+        few_lost = 0 < n_div <= MAX_LOST
+        n_infinite = n_div + n_inf
+        # one round's finite endpoints are distinct already (colliding ones are redone, not kept)
+        zs = np.concatenate(pool) if len(pool) > 1 else pool[0]
+        zs = zs[_distinct(zs)] if len(pool) > 1 else zs
         if (failed == 0 and not few_lost) or len(zs) >= GENERIC_SOLUTION_COUNT or r == MAX_RERUNS:
             break
         reruns += 1
     singular = _rcond(zs, par1, S.c) < SINGULAR_RCOND if len(zs) else np.zeros(0, bool)
     return TrackReport(z=zs, singular=singular, n_infinite=n_infinite, paths_failed=failed, reruns=reruns)
-
-
-def _redo(ends: np.ndarray, status: np.ndarray) -> np.ndarray:
-    """The paths to re-run: failed ones, and every path of a group of good ones that ended at one point."""
-    redo = (status == hk.TRACK_MIN_STEP) | (status == hk.TRACK_MAX_STEPS)
-    idx = np.flatnonzero(status == hk.TRACK_OK)
-    if idx.size > 1:
-        redo[idx[np.sum(_same(ends[idx]), axis=1) > 1]] = True
-    return redo
 
 
 def solve_geometry(
@@ -312,20 +292,12 @@ def solve_geometry(
     par1 = leg_parameters((a - cp) / scale, (b - cb) / scale, (L / scale) ** 2)
     rep = track_all(par1, gamma_index, rk4, start)
     zs = rep.z
-    key = _projective_key(zs) if len(zs) else np.zeros((0, 8), complex)
-    # real: the canonical representative (largest entry 1) has a negligible imaginary part
-    real = np.max(np.abs(key.imag), axis=1) <= REAL_TOL if len(zs) else np.zeros(0, bool)
-    Rs, ts = np.empty((0, 3, 3)), np.empty((0, 3))
-    if np.any(real):
-        zr = key[real].real
-        zr /= np.linalg.norm(zr[:, :4], axis=1, keepdims=True)
-        F = np.empty(8, dtype=np.complex128)
-        for i in range(len(zr)):  # Newton in real arithmetic, on a real patch through the point
-            zc = zr[i].astype(np.complex128)
-            hk.polish(zc, par1, np.ascontiguousarray(zc / np.dot(zc, zc)), 4, F)
-            zr[i] = zc.real
-        Rs, tn = pose_from_study(zr)
-        ts = scale * tn - Rs @ cp + cb
+    m = len(zs)
+    real = np.zeros(m, dtype=np.bool_)
+    Rs, tn = np.empty((m, 3, 3)), np.empty((m, 3))
+    K = he.real_solutions(np.ascontiguousarray(zs), par1, REAL_TOL, real, Rs, tn) if m else 0
+    Rs = Rs[:K]
+    ts = scale * tn[:K] - Rs @ cp + cb
     legs = np.linalg.norm(np.einsum("kij,nj->kni", Rs, a) + ts[:, None, :] - b, axis=-1)
     return GeometrySolution(
         R=Rs,

@@ -31,6 +31,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "loop_kernel",
         "homotopy_kernel",
         "homotopy_rk4",
+        "homotopy_endpoints",
         "interference_kernel",
         "batch_kernel",
     ),
