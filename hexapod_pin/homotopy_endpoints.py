@@ -35,7 +35,7 @@ def projective_key(z, out) -> None:
     for i in range(z.shape[0]):
         k, best = 0, -1.0
         for j in range(N):
-            m = abs(z[i, j])
+            m = z[i, j].real * z[i, j].real + z[i, j].imag * z[i, j].imag  # |z|^2: no hypot
             if m > best:
                 k, best = j, m
         d = z[i, k]
@@ -45,8 +45,11 @@ def projective_key(z, out) -> None:
 
 @njit(cache=True)
 def _same(key, a, b, tol) -> bool:
+    """``max_j |key[a, j] - key[b, j]| <= tol`` (compared squared: no hypot)."""
+    tt = tol * tol
     for j in range(N):
-        if abs(key[a, j] - key[b, j]) > tol:
+        d = key[a, j] - key[b, j]
+        if d.real * d.real + d.imag * d.imag > tt:
             return False
     return True
 

@@ -39,6 +39,13 @@ _FAST = {"contract", "reassoc", "nsz", "arcp"}
 
 
 @njit(cache=True)
+def _twice(x) -> complex:
+    """``2 x`` for a complex ``x`` as ``x + x``: ``2.0 * x`` is a full complex product with ``2 + 0j`` (the zero
+    terms cannot be dropped without assuming finite values); the result is the same."""
+    return x + x
+
+
+@njit(cache=True)
 def _system(z, par, c, F, J) -> None:
     """``F(z; par)`` ``(8,)`` and its Jacobian ``J`` ``(8, 8)`` for leg parameters ``par (6, 7)`` and patch ``c``."""
     e0, e1, e2, e3 = z[0], z[1], z[2], z[3]
@@ -54,14 +61,14 @@ def _system(z, par, c, F, J) -> None:
         v3 = z[7] + e0 * d2 - (s0 * e2 - s1 * e1)
         F[k] = v0 * v0 + v1 * v1 + v2 * v2 + v3 * v3 - s * ee
         # dF/de = 2 D^T v - 2 s e, D^T v = (d . v_v, -v0 d + sigma x v_v)
-        J[k, 0] = 2.0 * (d0 * v1 + d1 * v2 + d2 * v3 - s * e0)
-        J[k, 1] = 2.0 * (-v0 * d0 + (s1 * v3 - s2 * v2) - s * e1)
-        J[k, 2] = 2.0 * (-v0 * d1 + (s2 * v1 - s0 * v3) - s * e2)
-        J[k, 3] = 2.0 * (-v0 * d2 + (s0 * v2 - s1 * v1) - s * e3)
-        J[k, 4] = 2.0 * v0
-        J[k, 5] = 2.0 * v1
-        J[k, 6] = 2.0 * v2
-        J[k, 7] = 2.0 * v3
+        J[k, 0] = _twice(d0 * v1 + d1 * v2 + d2 * v3 - s * e0)
+        J[k, 1] = _twice(-v0 * d0 + (s1 * v3 - s2 * v2) - s * e1)
+        J[k, 2] = _twice(-v0 * d1 + (s2 * v1 - s0 * v3) - s * e2)
+        J[k, 3] = _twice(-v0 * d2 + (s0 * v2 - s1 * v1) - s * e3)
+        J[k, 4] = _twice(v0)
+        J[k, 5] = _twice(v1)
+        J[k, 6] = _twice(v2)
+        J[k, 7] = _twice(v3)
     F[6] = z[0] * z[4] + z[1] * z[5] + z[2] * z[6] + z[3] * z[7]
     F[7] = -1.0
     for j in range(4):
@@ -293,7 +300,7 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
         ee1 = 0.0j
         lo, hi = 1, j - 1
         while lo < hi:
-            ee1 += 2.0 * _edot(Z, lo, hi, 0)
+            ee1 += _twice(_edot(Z, lo, hi, 0))
             lo += 1
             hi -= 1
         if lo == hi:
@@ -301,7 +308,7 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
         ee2 = 0.0j
         lo, hi = 0, j - 1
         while lo < hi:
-            ee2 += 2.0 * _edot(Z, lo, hi, 0)
+            ee2 += _twice(_edot(Z, lo, hi, 0))
             lo += 1
             hi -= 1
         if lo == hi:
@@ -312,7 +319,7 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
             w1 = f0 * DP[0, k] - (DP[4, k] * f3 - DP[5, k] * f2)
             w2 = f0 * DP[1, k] - (DP[5, k] * f1 - DP[3, k] * f3)
             w3 = f0 * DP[2, k] - (DP[3, k] * f2 - DP[4, k] * f1)
-            acc[k] = 2.0 * (V[0, 0, k] * w0 + V[0, 1, k] * w1 + V[0, 2, k] * w2 + V[0, 3, k] * w3)
+            acc[k] = _twice(V[0, 0, k] * w0 + V[0, 1, k] * w1 + V[0, 2, k] * w2 + V[0, 3, k] * w3)
             V[j, 0, k] = w0
             V[j, 1, k] = w1
             V[j, 2, k] = w2
@@ -320,7 +327,7 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
         lo, hi = 1, j - 1
         while lo < hi:
             for k in range(6):
-                acc[k] += 2.0 * (V[lo, 0, k] * V[hi, 0, k] + V[lo, 1, k] * V[hi, 1, k] + V[lo, 2, k] * V[hi, 2, k]
+                acc[k] += _twice(V[lo, 0, k] * V[hi, 0, k] + V[lo, 1, k] * V[hi, 1, k] + V[lo, 2, k] * V[hi, 2, k]
                                  + V[lo, 3, k] * V[hi, 3, k])  # fmt: skip
             lo += 1
             hi -= 1
