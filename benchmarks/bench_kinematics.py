@@ -106,7 +106,8 @@ def main(argv: list[str] | None = None) -> dict:
     lines.append(
         f"\nAll assembly modes (parameter homotopy, 40 paths), median over {m['instances']} instances, interleaved "
         f"with one Newton FK: {m['generic_ms_median']:.1f} ms for a generic design (40 complex solutions; CPU time "
-        f"{m['generic_cpu_ms_median']:.1f} ms; the compiled path tracking alone {m['tracking_ms_median']:.1f} ms, "
+        f"{m['generic_cpu_ms_median']:.1f} ms; the compiled path tracking alone {m['tracking_ms_median']:.1f} ms, CPU "
+        f"{m['tracking_cpu_ms_median']:.1f} ms, "
         f"{m['steps_per_path']:.1f} accepted and {m['rejected_per_path']:.1f} rejected steps per path), "
         f"{m['reference_ms_median']:.1f} ms for the reference design (28 finite); one Newton FK: "
         f"{m['newton_us_median']:.0f} us; the dense QR (293 x 362) and QZ (69 x 69) of the elimination template "
@@ -132,7 +133,8 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
     reference's anchors perturbed by 5 cm) and the reference design, of its compiled path tracking alone, and of
     one Newton forward kinematics from the home pose, interleaved round by round per instance (side by side under
     the same load). Medians over the instances of each instance's median; the generic call's CPU time
-    (``process_time``, the median of ``repeats // 2`` calls per instance) too, and the tracker's steps per path."""
+    (``process_time``, the median of ``repeats // 2`` calls per instance) too, and the tracking's, and the tracker's
+    steps per path."""
     import time
 
     from hexapod_pin import homotopy_kernel as hk
@@ -151,7 +153,7 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
     a, u = np.asarray(generic.platform_anchors), np.asarray(generic.base_anchors)
     cp, cu, scale = ss._normalisation(a, u)
     ends, status, steps, rejects = (np.empty((40, 8), complex), *(np.empty(40, np.int64) for _ in range(3)))
-    per: dict[str, list] = {"generic": [], "reference": [], "kernel": [], "newton": [], "generic_cpu": []}
+    per: dict[str, list] = {k: [] for k in ("generic", "reference", "kernel", "newton", "generic_cpu", "kernel_cpu")}
     step_counts = []
     for k in range(instances):
         par1 = ss.leg_parameters((a - cp) / scale, (u - cu) / scale, (bg[k] / scale) ** 2)
@@ -172,16 +174,18 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
         for name, v in t.items():
             per[name].append(float(np.median(v)))
         step_counts.append((steps.mean(), rejects.mean()))
-        cpu = []
-        for _ in range(max(1, repeats // 2)):
-            c0 = time.process_time()
-            assembly_modes(generic, bg[k])
-            cpu.append(time.process_time() - c0)
-        per["generic_cpu"].append(float(np.median(cpu)))
+        for name, f in (("generic_cpu", lambda k=k: assembly_modes(generic, bg[k])), ("kernel_cpu", kernel)):
+            cpu = []
+            for _ in range(max(1, repeats // 2)):
+                c0 = time.process_time()
+                f()
+                cpu.append(time.process_time() - c0)
+            per[name].append(float(np.median(cpu)))
     out = {
         "instances": instances,
         "generic_ms_median": 1e3 * float(np.median(per["generic"])),
         "generic_cpu_ms_median": 1e3 * float(np.median(per["generic_cpu"])),
+        "tracking_cpu_ms_median": 1e3 * float(np.median(per["kernel_cpu"])),
         "reference_ms_median": 1e3 * float(np.median(per["reference"])),
         "tracking_ms_median": 1e3 * float(np.median(per["kernel"])),
         "newton_us_median": 1e6 * float(np.median(per["newton"])),

@@ -41,7 +41,7 @@ _FAST = {"contract", "reassoc", "nsz", "arcp"}
 @njit(cache=True)
 def _twice(x) -> complex:
     """``2 x`` for a complex ``x`` as ``x + x``: ``2.0 * x`` is a full complex product with ``2 + 0j`` (the zero
-    terms cannot be dropped without assuming finite values); the result is the same."""
+    terms cannot be dropped without assuming finite values); the same result for a finite ``x``."""
     return x + x
 
 
@@ -300,7 +300,7 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
         ee1 = 0.0j
         lo, hi = 1, j - 1
         while lo < hi:
-            ee1 += _twice(_edot(Z, lo, hi, 0))
+            ee1 += 2.0 * _edot(Z, lo, hi, 0)
             lo += 1
             hi -= 1
         if lo == hi:
@@ -308,7 +308,7 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
         ee2 = 0.0j
         lo, hi = 0, j - 1
         while lo < hi:
-            ee2 += _twice(_edot(Z, lo, hi, 0))
+            ee2 += 2.0 * _edot(Z, lo, hi, 0)
             lo += 1
             hi -= 1
         if lo == hi:
@@ -319,7 +319,7 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
             w1 = f0 * DP[0, k] - (DP[4, k] * f3 - DP[5, k] * f2)
             w2 = f0 * DP[1, k] - (DP[5, k] * f1 - DP[3, k] * f3)
             w3 = f0 * DP[2, k] - (DP[3, k] * f2 - DP[4, k] * f1)
-            acc[k] = _twice(V[0, 0, k] * w0 + V[0, 1, k] * w1 + V[0, 2, k] * w2 + V[0, 3, k] * w3)
+            acc[k] = 2.0 * (V[0, 0, k] * w0 + V[0, 1, k] * w1 + V[0, 2, k] * w2 + V[0, 3, k] * w3)
             V[j, 0, k] = w0
             V[j, 1, k] = w1
             V[j, 2, k] = w2
@@ -327,7 +327,7 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
         lo, hi = 1, j - 1
         while lo < hi:
             for k in range(6):
-                acc[k] += _twice(V[lo, 0, k] * V[hi, 0, k] + V[lo, 1, k] * V[hi, 1, k] + V[lo, 2, k] * V[hi, 2, k]
+                acc[k] += 2.0 * (V[lo, 0, k] * V[hi, 0, k] + V[lo, 1, k] * V[hi, 1, k] + V[lo, 2, k] * V[hi, 2, k]
                                  + V[lo, 3, k] * V[hi, 3, k])  # fmt: skip
             lo += 1
             hi -= 1
