@@ -39,6 +39,13 @@ _FAST = {"contract", "reassoc", "nsz", "arcp"}
 
 
 @njit(cache=True)
+def _twice(x) -> complex:
+    """``2 x`` for a complex ``x`` as ``x + x``: ``2.0 * x`` is a full complex product with ``2 + 0j`` (the zero
+    terms cannot be dropped without assuming finite values); the same result for a finite ``x``."""
+    return x + x
+
+
+@njit(cache=True)
 def _system(z, par, c, F, J) -> None:
     """``F(z; par)`` ``(8,)`` and its Jacobian ``J`` ``(8, 8)`` for leg parameters ``par (6, 7)`` and patch ``c``."""
     e0, e1, e2, e3 = z[0], z[1], z[2], z[3]
@@ -54,14 +61,14 @@ def _system(z, par, c, F, J) -> None:
         v3 = z[7] + e0 * d2 - (s0 * e2 - s1 * e1)
         F[k] = v0 * v0 + v1 * v1 + v2 * v2 + v3 * v3 - s * ee
         # dF/de = 2 D^T v - 2 s e, D^T v = (d . v_v, -v0 d + sigma x v_v)
-        J[k, 0] = 2.0 * (d0 * v1 + d1 * v2 + d2 * v3 - s * e0)
-        J[k, 1] = 2.0 * (-v0 * d0 + (s1 * v3 - s2 * v2) - s * e1)
-        J[k, 2] = 2.0 * (-v0 * d1 + (s2 * v1 - s0 * v3) - s * e2)
-        J[k, 3] = 2.0 * (-v0 * d2 + (s0 * v2 - s1 * v1) - s * e3)
-        J[k, 4] = 2.0 * v0
-        J[k, 5] = 2.0 * v1
-        J[k, 6] = 2.0 * v2
-        J[k, 7] = 2.0 * v3
+        J[k, 0] = _twice(d0 * v1 + d1 * v2 + d2 * v3 - s * e0)
+        J[k, 1] = _twice(-v0 * d0 + (s1 * v3 - s2 * v2) - s * e1)
+        J[k, 2] = _twice(-v0 * d1 + (s2 * v1 - s0 * v3) - s * e2)
+        J[k, 3] = _twice(-v0 * d2 + (s0 * v2 - s1 * v1) - s * e3)
+        J[k, 4] = _twice(v0)
+        J[k, 5] = _twice(v1)
+        J[k, 6] = _twice(v2)
+        J[k, 7] = _twice(v3)
     F[6] = z[0] * z[4] + z[1] * z[5] + z[2] * z[6] + z[3] * z[7]
     F[7] = -1.0
     for j in range(4):
@@ -597,6 +604,12 @@ def same_points(key, tol, out) -> None:
 
 
 @njit(cache=True)
+def _cabs(a) -> float:
+    """``|a|`` as ``sqrt(re^2 + im^2)`` (the library's ``hypot`` is several times slower; no overflow here)."""
+    return math.sqrt(a.real * a.real + a.imag * a.imag)
+
+
+@njit(cache=True)
 def reciprocal_conditions(z, par, c, out) -> None:
     """Reciprocal 1-norm condition numbers ``1 / (|F_z|_1 |F_z^-1|_1)`` ``out (n,)`` at the points ``z (n, 8)`` (0
     where ``F_z`` is singular); within a factor 8 of the 2-norm one."""
@@ -611,7 +624,7 @@ def reciprocal_conditions(z, par, c, out) -> None:
         for j in range(N):
             s = 0.0
             for k in range(N):
-                s += abs(J[k, j])
+                s += _cabs(J[k, j])
             na = max(na, s)
         out[i] = 0.0
         if na == 0.0 or not _lu_factor(J, piv):
@@ -623,6 +636,6 @@ def reciprocal_conditions(z, par, c, out) -> None:
             _lu_apply(J, piv, e, x)
             s = 0.0
             for k in range(N):
-                s += abs(x[k])
+                s += _cabs(x[k])
             ni = max(ni, s)
         out[i] = 1.0 / (na * ni) if ni > 0.0 and math.isfinite(ni) else 0.0
