@@ -2,7 +2,7 @@
 
 :func:`run_identification` optimises the excitation, simulates the run on the true design (or takes a measured
 record) and identifies the payload; :func:`write_identification` writes the folder (through
-:class:`~hexapod_pin.atomic_io.OutputFolder`): ``identification.json`` (the identified payload, its errors against
+:class:`~hexapod_pin.output_folder.OutputFolder`): ``identification.json`` (the identified payload, its errors against
 the truth when simulated, the excitation and the settings), ``design.toml`` (the design with the identified
 payload, ready for ``--design``) and ``record.npz`` (the run's measurements, :meth:`IdentificationRecord.load`).
 """

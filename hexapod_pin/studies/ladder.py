@@ -16,7 +16,7 @@ cases (perfect model, +10 % payload mass, measurement noise).
 
 ``python -m hexapod_pin.studies ladder --out out/ladder`` writes ``ladder.json``, ``ladder.md`` (the table) and
 every run's folder; ``python -m hexapod_pin.studies rates --out out/rates`` the rate sweep with its plot. The
-folder is written as a whole, with its manifest (see :class:`~hexapod_pin.atomic_io.OutputFolder`): it appears
+folder is written as a whole, with its manifest (see :class:`~hexapod_pin.output_folder.OutputFolder`): it appears
 when every run is done, and an interrupted ladder leaves the previous one as it was.
 """
 

@@ -264,7 +264,7 @@ def write_outputs(result: SimulationResult, metrics: dict, out: Path, title: str
     """Write ``metrics.json``, ``data.npz``, the plots and ``manifest.json`` as the folder ``out``; return the
     files (the manifest last).
 
-    The folder is replaced as a whole (:class:`~hexapod_pin.atomic_io.OutputFolder`): an interrupted or failed
+    The folder is replaced as a whole (:class:`~hexapod_pin.output_folder.OutputFolder`): an interrupted or failed
     write leaves the previous folder as it was, and no file of an earlier run stays beside the new ones.
 
     Raises:

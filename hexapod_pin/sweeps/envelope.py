@@ -9,7 +9,7 @@ One command runs both halves and writes the charts::
 - the closed loop (the registered study ``envelope``, :mod:`hexapod_pin.sweeps.builtin`) on a coarse grid, on the
   realistic rungs (reduced model + one-sample delay; + IMU noise), through the sweep engine into the Zarr store
   ``--store`` (default: ``OUT.zarr`` beside the output folder; a rerun computes only the missing cases);
-- the output folder (written as a whole, :class:`~hexapod_pin.atomic_io.OutputFolder`): a capability chart per DOF
+- the output folder (written as a whole, :class:`~hexapod_pin.output_folder.OutputFolder`): a capability chart per DOF
   (``envelope_<dof>.png``), ``envelope.json`` (the answer, the capability per frequency, the closed-loop points
   beside the screen's usage at the same points), ``envelope.md`` (the tables) and ``screen.npz`` (the usages).
 
