@@ -244,3 +244,54 @@ def test_the_former_modules_that_became_folders_keep_their_names():
     assert hexapod_pin.control.ComputedTorque is hexapod_pin.ComputedTorque
     assert hexapod_pin.simulation.simulate is hexapod_pin.simulate
     assert callable(hexapod_pin.studies.run_study)
+
+
+def _private_uses(path: Path) -> list[str]:
+    """``x._name`` on anything but ``self``/``cls`` (or a standard-library module), and ``from M import _name``
+    where ``M`` is a public module of another folder."""
+    name = _module_name(path)
+    folder = name.rsplit(".", 1)[0] if "." in name else ""
+    package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
+            base = node.value
+            if not (isinstance(base, ast.Name) and base.id in ("self", "cls", "os", "sys")):
+                out.append(f"{ast.unparse(node)} (line {node.lineno})")
+        elif isinstance(node, ast.ImportFrom) and node.level:
+            base = package[: len(package) - node.level + 1]
+            source = ".".join(base + ([node.module] if node.module else []))
+            source_folder = source.rsplit(".", 1)[0] if "." in source else ""
+            private_module = any(part.startswith("_") for part in source.split("."))
+            for alias in node.names:
+                if alias.name.startswith("_") and not alias.name.startswith("__"):
+                    if source_folder != folder and not private_module:
+                        out.append(f"from {source} import {alias.name} (line {node.lineno})")
+    return out
+
+
+def test_no_module_touches_another_modules_private_names():
+    """Issue 12: a module reads other modules' public names only (a private helper module, ``_numbers`` or
+    ``_kernels/*``, may share its underscored helpers; a folder may share them among its modules)."""
+    bad = {str(p.relative_to(PACKAGE)): u for p in sorted(PACKAGE.rglob("*.py")) if (u := _private_uses(p))}
+    assert not bad, "\n".join(f"{f}: {', '.join(u)}" for f, u in bad.items())
+
+
+#: The packed buffers of the compiled kernels (``hexapod_pin._kernels.layout``).
+_BUFFERS = {"cf", "ci", "ws", "rk"}
+
+
+def test_no_index_arithmetic_on_the_kernels_buffers_outside_the_kernels():
+    """Issue 12: outside ``_kernels/`` no module indexes a packed buffer by a number; the offsets have names in
+    ``_kernels/layout.py``."""
+    bad = []
+    for p in sorted(PACKAGE.rglob("*.py")):
+        if "_kernels" in p.parts:
+            continue
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Subscript):
+                target = node.value.attr if isinstance(node.value, ast.Attribute) else getattr(node.value, "id", "")
+                numbers = [n for n in ast.walk(node.slice) if isinstance(n, ast.Constant) and isinstance(n.value, int)]
+                if target in _BUFFERS and numbers:
+                    bad.append(f"{p.relative_to(PACKAGE)}:{node.lineno}: {ast.unparse(node)}")
+    assert not bad, "\n".join(bad)

@@ -9,6 +9,15 @@ import math
 import numpy as np
 from numba import njit
 
+from .layout import (
+    BASE_A,
+    BASE_V,
+    CI_NQ,
+    CI_NV,
+    base_state,
+    geometry,
+    indices,
+)
 from .linalg6 import solve_spd6
 from .projections import mass_times, platform_transpose_times
 from .tree import (
@@ -142,13 +151,11 @@ def rk4_combine(x, V, kx, kv, dt, x1, V1) -> None:
 def tree_state_rk(rk, at, base, cf, ci, ws) -> None:
     """:func:`tree_state` at an RK4 state of ``rk`` (``at = RK_X`` or ``RK_XS``; its twist follows it), with zero
     platform acceleration (``a`` is the drift plus ``S_B A_B``) and the base from ``base (24,)``."""
-    _, _, _, _, _, _, _, _, o_r, _, _ = workspace_offsets(ci[41], ci[42])
+    _, _, _, _, _, _, _, _, o_r, _, _ = workspace_offsets(ci[CI_NQ], ci[CI_NV])
     R = ws[o_r : o_r + 9].reshape((3, 3))
     quaternion_to_rotation(rk, at + 3, R)
-    tree_state_packed(
-        R, rk[at:at + 3], rk[at + 7:at + 13], np.zeros(6), base[0:9].reshape((3, 3)), base[9:12], base[12:18],
-        base[18:24], cf, ci, ws,
-    )  # fmt: skip
+    R_B, t_B, V_B, A_B = base_state(base)
+    tree_state_packed(R, rk[at:at + 3], rk[at + 7:at + 13], np.zeros(6), R_B, t_B, V_B, A_B, cf, ci, ws)  # fmt: skip
 
 
 @njit(cache=True)
@@ -157,12 +164,12 @@ def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
     coordinates' rate; the stage's power of servos and base into ``rk[RK_POWER]`` and its RK4 weight (1, 2, 2, 1)
     times it added to ``rk[RK_POWER + 1]`` (reset at stage 0); then, if ``h_next >= 0``, the next stage state
     ``xs, Vs = x + h_next kx[i], V + h_next kv[i]`` and its tree state at ``next_base`` (into ``ws``)."""
-    _, _, _, S_P, S_B, J_p, J_B, legs = _views(ws, ci[41], ci[42])
+    _, _, _, S_P, S_B, J_p, J_B, legs = _views(ws, ci[CI_NQ], ci[CI_NV])
     kx = rk[RK_KX + 7 * i : RK_KX + 7 * i + 7]
     kv = rk[RK_KV + 6 * i : RK_KV + 6 * i + 6]
     xs, Vs = rk[RK_XS:RK_VS], rk[RK_VS:RK_KX]
     power = np.empty(2)
-    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_STATUS], base[12:18], ci, kv, power)
+    reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, rk[RK_F:RK_STATUS], base[BASE_V:BASE_A], ci, kv, power)
     rk[RK_POWER] = power[0] + power[1]
     if i == 0:
         rk[RK_POWER + 1] = 0.0
@@ -203,12 +210,12 @@ def rk_end(rk, dt, rk4, base, cf, ci, ws, limits) -> float:
     acc = work
     for i in range(13):
         acc += rk[RK_X + i]
-    for i in range(ci[41] + ci[42]):  # q and v lead the workspace
+    for i in range(ci[CI_NQ] + ci[CI_NV]):  # q and v lead the workspace
         acc += ws[i]
     if not math.isfinite(acc):
         rk[RK_STATUS] = STATUS_NON_FINITE
     else:
-        legs = _views(ws, ci[41], ci[42])[7]
+        legs = _views(ws, ci[CI_NQ], ci[CI_NV])[7]
         ok = within_limits(legs, limits[0], limits[1], limits[2], limits[3])
         rk[RK_STATUS] = STATUS_OK if ok else STATUS_LIMIT
     return work
@@ -227,14 +234,13 @@ def rk_observe(rk, ws, cf, ci, R, k, pose, twist, b, closure) -> float:
     cb = cardan_from_rotation(R, p)
     for i in range(6):
         twist[k, i] = rk[RK_V + i]
-    nq, nv = ci[41], ci[42]
+    nq, nv = ci[CI_NQ], ci[CI_NV]
     legs = _views(ws, nq, nv)[7]
     for i in range(6):
         b[k, i] = legs[i, LEG_B]
-    closure[k] = closure_error(
-        ws[0:nq], cf[0:18].reshape((6, 3)), cf[18:36].reshape((6, 3)), cf[36:90].reshape((6, 3, 3)), cf[108],
-        cf[109], ci[40] != 0, ci[0:18].reshape((6, 3)), ci[36], ci[38],
-    )  # fmt: skip
+    o, u, R_BU, _, b_min, scale = geometry(cf)
+    helical, leg_q, _, pq, _, bq, _ = indices(ci)
+    closure[k] = closure_error(ws[0:nq], o, u, R_BU, b_min, scale, helical, leg_q, pq, bq)
     return cb
 
 

@@ -8,9 +8,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .layout import CI_NQ, CI_NV, CI_SIZE
 from .linalg6 import lu_factor6, lu_solve6, solve_transposed6
 from .tree import (
-    CI_SIZE,
     _cross,
     _views,
     workspace_offsets,
@@ -32,7 +32,7 @@ def _pattern_offsets(ci):
     """Where ``ci``'s two compressed patterns (``S_P``'s columns, then ``S_B``'s) start, and the range
     ``[lo, hi)`` of the rows where ``S_P`` can be nonzero
     (:attr:`hexapod_pin.model.hexapod_model.HexapodModel.mass_pattern`)."""
-    nv = ci[42]
+    nv = ci[CI_NV]
     o_p = CI_SIZE
     o_b = o_p + nv + 1 + ci[o_p + nv]
     o_rows = o_b + nv + 1 + ci[o_b + nv]
@@ -48,9 +48,9 @@ def mass_times(M_t, S, ci, which, p_rows, out) -> None:
     (all that ``S_P^T M_t S`` needs); the others are left as they are."""
     o_p, o_b, lo, hi = _pattern_offsets(ci)
     starts = o_p if which == 0 else o_b
-    columns = starts + ci[42] + 1
+    columns = starts + ci[CI_NV] + 1
     if not p_rows:
-        lo, hi = 0, ci[42]
+        lo, hi = 0, ci[CI_NV]
     for i in range(lo, hi):
         o0 = o1 = o2 = o3 = o4 = o5 = 0.0
         for p in range(ci[starts + i], ci[starts + i + 1]):
@@ -205,8 +205,8 @@ def servo_moments_from_tree(ws, ci, tau, body, twist, platform_only, pitch, out)
     platform alone are added (:func:`add_body_velocity_terms`, the reduced model): ``body (13,)`` is its mass, its
     centre of gravity (3,) and its inertia about the TCP (9, row-major) in {M}, ``twist (6,)`` its twist in {I}.
     """
-    _, _, _, S_P, _, J_p, _, _ = _views(ws, ci[41], ci[42])
-    o_r = workspace_offsets(ci[41], ci[42])[8]
+    _, _, _, S_P, _, J_p, _, _ = _views(ws, ci[CI_NQ], ci[CI_NV])
+    o_r = workspace_offsets(ci[CI_NQ], ci[CI_NV])[8]
     rhs = np.empty(6)
     project(S_P, tau, rhs)
     if platform_only:

@@ -34,9 +34,20 @@ import math
 import numpy as np
 from numba import njit
 
+from .layout import (
+    BASE_SIZE,
+    CF_SIZE,
+    CI_NQ,
+    CI_NV,
+    CI_SIZE,
+    LEG_COLUMNS,
+    geometry,
+    indices,
+    workspace_offsets,
+)
+
 #: Columns of the per-leg output ``legs``: length [m], U-joint angles [rad], spherical cone angle [rad], b_dot [m/s].
 LEG_B, LEG_THETA1, LEG_THETA2, LEG_SPHERICAL, LEG_B_DOT = range(5)
-LEG_COLUMNS = 5
 
 
 @njit(cache=True, inline="always")
@@ -357,39 +368,19 @@ def within_limits(legs, b_min, b_max, u_limit, spherical_limit) -> bool:
 
 
 # ---------------------------------------------------------------------------------------------- packed entry points
-# A numba call costs about 85 ns per argument; the real-time loops call the kernel a few times per step, so their
-# entry points take the design and tree constants packed into two arrays and every output in one workspace:
-#   cf (float): platform anchors (18), base anchors (18), R_BU (54), spherical axes (18), b_min, stroke scale;
-#   ci (int):   leg_q (18), leg_v (18), pq, pv, bq, bv, helical, nq, nv; then where the tree's mass matrix can be
-#               nonzero, as compressed rows: the row starts (nv + 1) and the columns (see ``mass_pattern_rows``);
+# The real-time entry points take a model's constants packed (``cf``, ``ci``: :mod:`hexapod_pin._kernels.layout`)
+# and write every output into one workspace:
 #   ws (float): q (nq), v, a (nv), S_P, S_B (nv x 6), J_p, J_B (36), legs (30), R, R_B (9 each);
-#   base (float, 24): R_B (9, row-major), t_B (3), V_B (6), A_B (6), all in {I};
-CF_SIZE, CI_SIZE, BASE_SIZE = 110, 43, 24
-
-
-@njit(cache=True)
-def workspace_offsets(nq: int, nv: int) -> tuple:
-    """Start of each block of ``ws``: q, v, a, S_P, S_B, J_p, J_B, legs, R, R_B, and the total size."""
-    o_v = nq
-    o_a = o_v + nv
-    o_sp = o_a + nv
-    o_sb = o_sp + 6 * nv
-    o_jp = o_sb + 6 * nv
-    o_jb = o_jp + 36
-    o_legs = o_jb + 36
-    o_r = o_legs + 6 * LEG_COLUMNS
-    o_rb = o_r + 9
-    return 0, o_v, o_a, o_sp, o_sb, o_jp, o_jb, o_legs, o_r, o_rb, o_rb + 9
 
 
 @njit(cache=True)
 def tree_state_packed(R, t, V, A, R_B, t_B, V_B, A_B, cf, ci, ws) -> None:
     """:func:`tree_state` with the constants packed in ``cf``, ``ci`` and every output in ``ws``."""
-    q, v, a, S_P, S_B, J_p, J_B, legs = _views(ws, ci[41], ci[42])
+    q, v, a, S_P, S_B, J_p, J_B, legs = _views(ws, ci[CI_NQ], ci[CI_NV])
+    o, u, R_BU, axes, b_min, scale = geometry(cf)
+    helical, leg_q, leg_v, pq, pv, bq, bv = indices(ci)
     tree_state(
-        R, t, V, A, R_B, t_B, V_B, A_B, cf[0:18].reshape((6, 3)), cf[18:36].reshape((6, 3)),
-        cf[36:90].reshape((6, 3, 3)), cf[90:108].reshape((6, 3)), cf[108], cf[109], ci[40] != 0,
-        ci[0:18].reshape((6, 3)), ci[18:36].reshape((6, 3)), ci[36], ci[37], ci[38], ci[39],
+        R, t, V, A, R_B, t_B, V_B, A_B, o, u, R_BU, axes, b_min, scale, helical, leg_q, leg_v, pq, pv, bq, bv,
         q, v, a, S_P, S_B, J_p, J_B, legs,
     )  # fmt: skip
 
@@ -397,7 +388,7 @@ def tree_state_packed(R, t, V, A, R_B, t_B, V_B, A_B, cf, ci, ws) -> None:
 @njit(cache=True)
 def tree_state_poses(pose, V, A, base_pose, V_B, A_B, cf, ci, ws) -> None:
     """:func:`tree_state` from Cardan poses ``(6,)`` of the platform and the base (``ws`` also keeps R, R_B)."""
-    _, _, _, _, _, _, _, _, o_r, o_rb, _ = workspace_offsets(ci[41], ci[42])
+    _, _, _, _, _, _, _, _, o_r, o_rb, _ = workspace_offsets(ci[CI_NQ], ci[CI_NV])
     R = ws[o_r : o_r + 9].reshape((3, 3))
     R_B = ws[o_rb : o_rb + 9].reshape((3, 3))
     rotation_from_cardan(pose[3:], R)

@@ -72,7 +72,8 @@ class DynamicsResult:
     J_p: np.ndarray
 
 
-def _as_model(model: HexapodModel | HexapodDesign) -> HexapodModel:
+def as_model(model: HexapodModel | HexapodDesign) -> HexapodModel:
+    """``model`` itself, or the cached ``HexapodModel(design)`` (its defaults) of a design."""
     if isinstance(model, HexapodModel):
         return model
     if not isinstance(model, HexapodDesign):
@@ -95,7 +96,7 @@ def platform_dynamics(
     check_workspace: bool = True,
 ) -> DynamicsResult:
     """``M, M_B, G, g, J_p`` at platform (and base) states; ``F`` is the force for zero accelerations."""
-    hm = _as_model(model)
+    hm = as_model(model)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, None, None)
 
@@ -179,11 +180,7 @@ def _rnea_batch(hm: HexapodModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -
     n = q.shape[0]
     if n < _PARALLEL_MIN:
         return np.array([pin.rnea(hm.model, hm.data, q[k], v[k], a[k]) for k in range(n)]).reshape(n, hm.nv)
-    pool = getattr(hm, "_model_pool", None)
-    gravity = hm.model.gravity.vector.copy()
-    if pool is None or not np.array_equal(hm._model_pool_gravity, gravity):  # the pool holds copies of the model
-        pool = hm._model_pool = pin.ModelPool(hm.model, _THREADS)
-        hm._model_pool_gravity = gravity
+    pool = hm.model_pool(_THREADS)
     tau = np.empty((hm.nv, n), order="F")
     pin.rneaInParallel(_THREADS, pool, np.asfortranarray(q.T), np.asfortranarray(v.T), np.asfortranarray(a.T), tau)
     return tau.T
@@ -212,7 +209,7 @@ def mass_matrix(
     model: HexapodModel | HexapodDesign, pose: object, base_pose: object | None = None, *, check_workspace: bool = True
 ) -> np.ndarray:
     """The platform mass matrix ``M(q, z)``, ``(N, 6, 6)``."""
-    hm = _as_model(model)
+    hm = as_model(model)
     st = _state(hm, pose, np.zeros(6), base_pose, None, check_workspace)
     m, d = hm.model, hm.data
     M_t = np.array([pin.crba(m, d, q, hm.crba_convention) for q in st.q]).reshape(-1, hm.nv, hm.nv)
@@ -243,15 +240,16 @@ def inverse_dynamics(
     Raises:
         InputError, WorkspaceError, SingularityError.
     """
-    hm = _as_model(model)
+    hm = as_model(model)
     n = pose_batch(pose, "pose").shape[0]
     A = pose_batch(acceleration, "acceleration", n)
-    Ab = _base_acceleration(hm, base_acceleration, n)
+    Ab = base_acceleration_batch(hm, base_acceleration, n)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, A, Ab)
 
 
-def _base_acceleration(hm: HexapodModel, base_acceleration: object | None, n: int) -> np.ndarray | None:
+def base_acceleration_batch(hm: HexapodModel, base_acceleration: object | None, n: int) -> np.ndarray | None:
+    """Base accelerations ``(n, 6)`` checked, or ``None``; refused for a fixed-base model."""
     if base_acceleration is None:
         return None
     if not hm.moving_base:
@@ -274,12 +272,12 @@ def forward_dynamics(
 
     ``A = M^-1 (J_p^T F - M_B A_B - G - g)`` with ``F = servo_moments / P``.
     """
-    hm = _as_model(model)
+    hm = as_model(model)
     res = platform_dynamics(hm, pose, twist, base_pose, base_twist, check_workspace=check_workspace)
     n = res.M.shape[0]
     tau = pose_batch(servo_moments, "servo_moments", n)
     rhs = np.einsum("nji,nj->ni", res.J_p, tau / hm.design.pitch) - res.G - res.g
-    Ab = _base_acceleration(hm, base_acceleration, n)
+    Ab = base_acceleration_batch(hm, base_acceleration, n)
     if Ab is not None:
         rhs = rhs - np.einsum("nij,nj->ni", res.M_B, Ab)
     return np.linalg.solve(res.M, rhs[..., None])[..., 0]

@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..design.hexapod import MAX_NAME_LENGTH, HexapodDesign
-from ..dynamics.platform import _as_model, _base_acceleration, inverse_dynamics
+from ..dynamics.platform import as_model, base_acceleration_batch, inverse_dynamics
 from ..errors import InputError
 from ..kinematics.workspace import require_in_workspace
 from ..model.arrays import pose_batch
@@ -73,13 +73,13 @@ def payload_regressor(
         base_pose, base_twist, base_acceleration: the base's motion ``(N, 6)`` in {I}, ``None`` for a base at rest.
         check_workspace: raise :class:`~hexapod_pin.errors.WorkspaceError` for poses outside the workspace.
     """
-    hm = _as_model(model)
+    hm = as_model(model)
     p = pose_batch(pose, "pose")
     n = p.shape[0]
     V, A = pose_batch(twist, "twist", n), pose_batch(acceleration, "acceleration", n)
     if (base_pose is not None or base_twist is not None) and not hm.moving_base:
         raise InputError("base motion given to a fixed-base model: build it with moving_base=True")
-    Ab = _base_acceleration(hm, base_acceleration, n)
+    Ab = base_acceleration_batch(hm, base_acceleration, n)
     z = pose_batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
     Vb = pose_batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
     Ab = Ab if Ab is not None else np.zeros((n, 6))
@@ -115,7 +115,7 @@ def payload_moments(
     ``model``'s design is taken without its payload (:func:`payload_free`); a model (not a design) is used for the
     regressor and rebuilt without its payload (same spindle variant) for the moments.
     """
-    hm = _as_model(model)
+    hm = as_model(model)
     W = payload_regressor(
         hm, pose, twist, acceleration, base_pose, base_twist, base_acceleration, check_workspace=check_workspace
     )

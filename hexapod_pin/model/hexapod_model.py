@@ -20,9 +20,8 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_array, as_scalar, as_vector, broadcast_batch, require_design, require_finite
+from .._kernels.layout import CF_SIZE, CI_SIZE, TreeConstants, pack_constants
 from .._kernels.tree import (
-    CF_SIZE,
-    CI_SIZE,
     LEG_COLUMNS,
     tree_state_batch,
 )
@@ -160,25 +159,25 @@ class HexapodModel(ConstrainedDynamics):
             assert tip.parentJoint == self._stroke_joints[i] and tip.placement.isIdentity()
             assert anchor.parentJoint == jp and np.allclose(anchor.placement.translation, design.platform_anchors[i])
         # The compiled kernel's constants (hexapod_pin._kernels.tree): design geometry and tree indices.
-        self.kernel_constants = (
-            np.ascontiguousarray(design.platform_anchors, dtype=float),
-            np.ascontiguousarray(design.base_anchors, dtype=float),
-            np.ascontiguousarray(design.u_joint_rotations, dtype=float),
-            np.ascontiguousarray(design.spherical_joint_axes, dtype=float),
-            float(design.leg_length_min),
-            float(self.stroke_scale),
-            spindle == "helical",
-            np.ascontiguousarray(self.leg_q, dtype=np.int64),
-            np.ascontiguousarray(self.leg_v, dtype=np.int64),
-            int(self.platform_q),
-            int(self.platform_v),
-            int(self.base_q) if moving_base else -1,
-            int(self.base_v) if moving_base else -1,
+        self.kernel_constants = TreeConstants(
+            platform_anchors=np.ascontiguousarray(design.platform_anchors, dtype=float),
+            base_anchors=np.ascontiguousarray(design.base_anchors, dtype=float),
+            u_joint_rotations=np.ascontiguousarray(design.u_joint_rotations, dtype=float),
+            spherical_axes=np.ascontiguousarray(design.spherical_joint_axes, dtype=float),
+            leg_length_min=float(design.leg_length_min),
+            stroke_scale=float(self.stroke_scale),
+            helical=spindle == "helical",
+            leg_q=np.ascontiguousarray(self.leg_q, dtype=np.int64),
+            leg_v=np.ascontiguousarray(self.leg_v, dtype=np.int64),
+            platform_q=int(self.platform_q),
+            platform_v=int(self.platform_v),
+            base_q=int(self.base_q) if moving_base else -1,
+            base_v=int(self.base_v) if moving_base else -1,
         )
-        c = self.kernel_constants
-        #: The same constants packed for the kernel's real-time entry points (see ``hexapod_pin._kernels.tree``).
-        self.cf = np.concatenate([c[0].ravel(), c[1].ravel(), c[2].ravel(), c[3].ravel(), [c[4], c[5]]])
-        self.ci = np.concatenate([c[7].ravel(), c[8].ravel(), [c[9], c[10], c[11], c[12], int(c[6]), self.nq, self.nv]])
+        #: The same constants packed for the kernel's real-time entry points (:mod:`hexapod_pin._kernels.layout`).
+        self.cf, self.ci = pack_constants(self.kernel_constants, self.nq, self.nv)
+        self._pool: pin.ModelPool | None = None
+        self._pool_key: tuple = ()
         #: Where ``crba``'s matrix can be nonzero (:func:`mass_matrix_pattern`). After the constants, ``ci`` holds it
         #: as compressed rows twice: restricted to the columns where ``S_P`` can be nonzero (platform and legs), then
         #: to those of ``S_B`` (base and legs), then the range of ``S_P``'s rows: ``_kernels.projections.mass_times``.
@@ -201,6 +200,16 @@ class HexapodModel(ConstrainedDynamics):
         # matrix (mass times lever arm squared): refuse such a design here rather than return infinite dynamics.
         if not np.isfinite(pin.crba(m, self.data, pin.neutral(m))).all():
             raise DesignError("design", design.name, "the tree's mass matrix overflows: masses or inertias too large")
+
+    def model_pool(self, threads: int) -> pin.ModelPool:
+        """A ``pin.ModelPool`` of ``threads`` copies of the model for ``rneaInParallel``, made once and made again
+        when the model's gravity changes (the pool holds copies)."""
+        gravity = self.model.gravity.vector.copy()
+        pool = self._pool
+        if pool is None or self._pool_key != (threads, *gravity):
+            pool = self._pool = pin.ModelPool(self.model, threads)
+            self._pool_key = (threads, *gravity)
+        return pool
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -458,7 +467,10 @@ class HexapodModel(ConstrainedDynamics):
         Pinocchio's forward kinematics, 20x slower, and a test checks that both agree)."""
         q = self.configuration_vector(q)
         c = self.kernel_constants
-        e = _closure_error_kernel(q, c[0], c[1], c[2], c[4], c[5], c[6], c[7], c[9], c[11])
+        e = _closure_error_kernel(
+            q, c.platform_anchors, c.base_anchors, c.u_joint_rotations, c.leg_length_min, c.stroke_scale, c.helical,
+            c.leg_q, c.platform_q, c.base_q,
+        )  # fmt: skip
         require_finite(e, "q: the closure error")
         return e
 

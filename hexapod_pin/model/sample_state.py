@@ -6,10 +6,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._kernels.layout import workspace_layout
 from .._kernels.tree import (
     LEG_COLUMNS,
     tree_state_poses,
-    workspace_offsets,
 )
 from .._kernels.tree import tree_state as _tree_state_kernel
 from .arrays import EYE3, SHAPE_3, SHAPE_6, SHAPE_33, real_array
@@ -37,15 +37,15 @@ class SampleState:
     def __init__(self, model: HexapodModel) -> None:
         nv = model.nv
         self.model = model
-        o = workspace_offsets(model.nq, nv)
+        w = workspace_layout(model.nq, nv)
         #: Every output in one buffer (the kernel's workspace); the attributes are views into it.
-        self.ws = np.zeros(o[-1])
+        self.ws = np.zeros(w.size)
         ws = self.ws
-        self.q, self.v, self.a = ws[o[0] : o[1]], ws[o[1] : o[2]], ws[o[2] : o[3]]
-        self.S_P, self.S_B = ws[o[3] : o[4]].reshape(nv, 6), ws[o[4] : o[5]].reshape(nv, 6)
-        self.J_p, self.J_B = ws[o[5] : o[6]].reshape(6, 6), ws[o[6] : o[7]].reshape(6, 6)
-        self.legs = ws[o[7] : o[8]].reshape(6, LEG_COLUMNS)
-        self.R, self.R_B = ws[o[8] : o[9]].reshape(3, 3), ws[o[9] : o[10]].reshape(3, 3)
+        self.q, self.v, self.a = ws[w.q], ws[w.v], ws[w.a]
+        self.S_P, self.S_B = ws[w.S_P].reshape(nv, 6), ws[w.S_B].reshape(nv, 6)
+        self.J_p, self.J_B = ws[w.J_p].reshape(6, 6), ws[w.J_B].reshape(6, 6)
+        self.legs = ws[w.legs].reshape(6, LEG_COLUMNS)
+        self.R, self.R_B = ws[w.R].reshape(3, 3), ws[w.R_B].reshape(3, 3)
         self.R[:], self.R_B[:] = np.eye(3), np.eye(3)
         self._zero6, self._zero3 = np.zeros(6), np.zeros(3)
         self._constants = model.kernel_constants

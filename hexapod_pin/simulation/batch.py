@@ -36,8 +36,8 @@ from .._kernels.batch import (
     rates_batch,
     start_batch,
 )
+from .._kernels.layout import BASE_SIZE, workspace_layout
 from .._kernels.plant_step import RK_SIZE, RK_STATUS, RK_V, RK_X, RK_XS, STATUS_OK
-from .._kernels.tree import BASE_SIZE, workspace_offsets
 from ..control.controllers import Controller, Measurement, Reference, StabilizationTracking
 from ..errors import InputError, InputTypeError
 from ..kinematics.inverse import inverse_kinematics
@@ -165,11 +165,11 @@ class _Batch:
         self.red, self.cf, self.ci = red, red.cf, red.ci
         self.rk = np.zeros((B, RK_SIZE))
         m = plant.model
-        o = workspace_offsets(m.nq, m.nv)
-        self.ws = np.zeros((B, o[-1]))
-        self.tq = [self.ws[b, o[0] : o[1]] for b in range(B)]
-        self.tv = [self.ws[b, o[1] : o[2]] for b in range(B)]
-        self.ta = [self.ws[b, o[2] : o[3]] for b in range(B)]
+        w = workspace_layout(m.nq, m.nv)
+        self.ws = np.zeros((B, w.size))
+        self.tq = [self.ws[b, w.q] for b in range(B)]
+        self.tv = [self.ws[b, w.v] for b in range(B)]
+        self.ta = [self.ws[b, w.a] for b in range(B)]
         self.M_t, self.h_t = np.zeros((B, m.nv, m.nv)), np.zeros((B, m.nv))
         # rneaInParallel's inputs and output are (n, B) Fortran-ordered: the transposes of these (B, n) rows
         self.pool = pin.ModelPool(m.model, 1) if RNEA_IN_PARALLEL else None
@@ -183,8 +183,8 @@ class _Batch:
         if self.fast:  # the controller's compiled halves batched around its rnea
             st = c0.internal.sample_dynamics.state
             self.c_ws = np.zeros((B, st.ws.size))
-            oc = workspace_offsets(c0.internal.model.nq, c0.internal.model.nv)
-            self.c_views = [(w[oc[0] : oc[1]], w[oc[1] : oc[2]], w[oc[2] : oc[3]]) for w in self.c_ws]
+            wc = workspace_layout(c0.internal.model.nq, c0.internal.model.nv)
+            self.c_views = [(ws[wc.q], ws[wc.v], ws[wc.a]) for ws in self.c_ws]
             self.c_tau, self.cmd = np.zeros((B, c0.internal.model.nv)), np.zeros((B, 6))
             self.K_P = np.stack([c.gains.K_P for c in controllers])
             self.K_D = np.stack([c.gains.K_D for c in controllers])

@@ -36,9 +36,9 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_non_negative, as_positive, as_scalar, as_vector, require_design, require_finite
+from .._kernels.layout import BASE_SIZE
 from .._kernels.plant_step import STATUS_LIMIT
 from .._kernels.tree import (
-    BASE_SIZE,
     LEG_B,
     LEG_SPHERICAL,
     LEG_THETA1,
