@@ -24,6 +24,7 @@ QUICK = {
     "bench_control": ["--repeats", "3"],
     "bench_closed_loop": ["--duration", "0.05", "--repeats", "1"],
     "bench_plant_mujoco": ["--quick"],
+    "bench_single_call": ["--quick"],
 }
 #: Options of the full run (the default sizes otherwise).
 FULL = {"bench_closed_loop": ["--full"]}

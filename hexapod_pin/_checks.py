@@ -175,3 +175,17 @@ def as_vectors_quick(names: tuple[str, ...], values: tuple[object, ...], size: i
 
 
 _F64 = np.dtype(np.float64)
+
+
+def as_array_quick(x: object, name: str, tail: tuple[int, ...]) -> np.ndarray:
+    """:func:`as_array` with its checks done in line when ``x`` already is a small ``float64`` array of the right
+    trailing shape and admissible values (the common case of a single call; ``x`` itself is returned, as
+    :func:`as_array` does); anything else goes through :func:`as_array`, which converts or names the problem."""
+    if type(x) is np.ndarray and x.dtype == _F64 and x.shape[x.ndim - len(tail) :] == tail and x.size <= _SMALL:
+        f = x.reshape(-1)
+        if x.ndim >= len(tail) and float(f @ f) <= _MAX_SQUARED:
+            return x
+    return as_array(x, name, tail)
+
+
+_SMALL = 64

@@ -37,7 +37,7 @@ from .errors import InputError, InputTypeError, SingularityError
 from .loop_kernel import platform_forces_batch, platform_terms, platform_terms_batch, project
 from .model import HexapodModel, _batch
 from .singularity import PARALLEL_SINGULAR_COND
-from .workspace import require_in_workspace
+from .workspace import require_in_workspace_checked
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
@@ -118,26 +118,43 @@ def _state(
     base_pose: object | None,
     base_twist: object | None,
     check_workspace: bool,
+    p: np.ndarray | None = None,
 ) -> _States:
-    """Validate the poses (workspace and singularity) and build the tree states with zero accelerations."""
-    p = _batch(pose, "pose")
+    """Validate the poses (workspace and singularity) and build the tree states with zero accelerations (``p``: the
+    poses already checked by the caller, ``_batch(pose)``)."""
+    p = _batch(pose, "pose") if p is None else p
     n = p.shape[0]
     V = _batch(twist, "twist", n)
     moving = base_pose is not None or base_twist is not None
     if moving and not hm.moving_base:
         raise InputError("base motion given to a fixed-base model: build it with moving_base=True")
-    z = _batch(base_pose, "base_pose", n) if base_pose is not None else np.zeros((n, 6))
-    Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else np.zeros((n, 6))
+    z = _batch(base_pose, "base_pose", n) if base_pose is not None else _zeros(n)
+    Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else _zeros(n)
     if check_workspace:
-        require_in_workspace(hm.design, p, z if base_pose is not None else None)
-    zero = np.zeros((n, 6))
+        require_in_workspace_checked(hm.design, p, z if base_pose is not None else None)
+    zero = _zeros(n)
     q, v, c, S_P, S_B, J_p, _, _ = hm.compiled_arrays(p, V, zero, z, Vb, zero)
     return _States(q, v, c, S_P, S_B, J_p)
+
+
+def _zeros(n: int) -> np.ndarray:
+    """Zeros ``(n, 6)``, read-only (shared for single samples)."""
+    if n == 1:
+        return _ZERO_1
+    z = np.zeros((n, 6))
+    z.setflags(write=False)
+    return z
+
+
+_ZERO_1 = np.zeros((1, 6))
+_ZERO_1.setflags(write=False)
 
 
 def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
     m, d = hm.model, hm.data
     n, nv = st.q.shape[0], hm.nv
+    if n == 1:
+        return _result_1(hm, st, A, Ab)
     M, M_B = np.empty((n, 6, 6)), np.empty((n, 6, 6))
     G, g = np.empty((n, 6)), np.empty((n, 6))
     chunk = max(1, min(n, _CHUNK))  # the tree terms of a chunk of samples, then one compiled projection per chunk
@@ -165,11 +182,41 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
     return DynamicsResult(F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
 
 
+def _result_1(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
+    """:func:`_result` of one sample: the same calls, without the batch's loops and chunks."""
+    m, d = hm.model, hm.data
+    q = st.q[0]
+    M, M_B = np.empty((1, 6, 6)), np.empty((1, 6, 6))
+    G, g = np.empty((1, 6)), np.empty((1, 6))
+    up, shortcut = _gravity_shortcut(hm)
+    M_t = pin.crba(m, d, q, hm.crba_convention)[None]
+    h_t = pin.rnea(m, d, q, st.v[0], st.c[0])[None]
+    g_t = _NO_GRAVITY if shortcut else pin.computeGeneralizedGravity(m, d, q)[None]
+    platform_terms_batch(st.S_P, st.S_B, M_t, h_t, g_t, up, hm._ci, M, M_B, G, g)
+    F, cond = np.empty((1, 6)), np.empty(1)
+    J_p = st.J_p
+    platform_forces_batch(M, M_B, G, g, _ZERO_1 if A is None else A, _ZERO_1 if Ab is None else Ab, J_p, F, cond)
+    if not 6.0 * cond[0] < PARALLEL_SINGULAR_COND:
+        _check_singular(cond, J_p)
+    return _new(DynamicsResult, F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
+
+
+_NO_GRAVITY = np.zeros((1, 0))
+
+
+def _new(cls: type, **fields: object) -> object:
+    """An instance of the frozen dataclass ``cls`` with these fields (every one), without the generated
+    ``__init__``'s one ``object.__setattr__`` per field."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
 def _gravity_shortcut(hm: HexapodModel) -> tuple[np.ndarray, bool]:
     """``-gravity`` (3,) in {I}, read from the model now, and whether ``g = (M + M_B) [-gravity; 0]`` applies (a
     moving base and a purely linear gravity field)."""
-    gravity = hm.model.gravity
-    return -np.array(gravity.linear, dtype=float), hm.moving_base and not np.any(gravity.angular)
+    gx, gy, gz, ax, ay, az = hm.model.gravity.vector.tolist()
+    return np.array([-gx, -gy, -gz]), hm.moving_base and not (ax or ay or az)
 
 
 def _rnea_batch(hm: HexapodModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -243,10 +290,11 @@ def inverse_dynamics(
         InputError, WorkspaceError, SingularityError.
     """
     hm = _as_model(model)
-    n = _batch(pose, "pose").shape[0]
+    p = _batch(pose, "pose")
+    n = p.shape[0]
     A = _batch(acceleration, "acceleration", n)
     Ab = _base_acceleration(hm, base_acceleration, n)
-    st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
+    st = _state(hm, pose, twist, base_pose, base_twist, check_workspace, p)
     return _result(hm, st, A, Ab)
 
 

@@ -18,6 +18,7 @@ and Jacobian row are undefined, and the functions that need them raise
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +27,7 @@ from numba import njit
 from ._checks import as_array, broadcast_batch, require_design
 from .design import HexapodDesign
 from .errors import SingularityError
-from .rotations import angular_velocity_matrix, cross, rotation_matrix
+from .rotations import angular_velocity_matrix, cross
 from .tree_kernel import rotation_from_cardan
 
 
@@ -118,45 +119,168 @@ def inverse_kinematics(design: HexapodDesign, pose: object, base_pose: object | 
     This function computes and does not judge: use :func:`hexapod_pin.workspace.check_pose` to enforce limits.
     """
     p, z = _poses(design, pose, base_pose)
-    R_IM = rotation_matrix(p[..., 3:])
-    r = np.einsum("...jk,ik->...ij", R_IM, design.platform_anchors)  # T_IM o_i, (..., 6, 3)
-    o = p[..., None, :3] + r
-    if z is None:
-        R_IB = np.broadcast_to(np.eye(3), p.shape[:-1] + (3, 3))
-        rho = np.broadcast_to(design.base_anchors, p.shape[:-1] + (6, 3))
-        u = rho
-    else:
-        R_IB = rotation_matrix(z[..., 3:])
-        rho = np.einsum("...jk,ik->...ij", R_IB, design.base_anchors)
-        u = z[..., None, :3] + rho
-    bvec = o - u
-    b = np.linalg.norm(bvec, axis=-1)
-    refuse_zero_length(b)
-    e = bvec / b[..., None]
+    return _inverse_kinematics(design, p, z)
 
-    # U-joint angles: the leg direction in the mounting frame {U_i}: e_U = R_BU^T R_IB^T e_I.
-    e_B = np.einsum("...kj,...ik->...ij", R_IB, e)
-    e_U = np.einsum("ikj,...ik->...ij", design.u_joint_rotations, e_B)
-    theta1 = np.arctan2(-e_U[..., 1], e_U[..., 2])
-    theta2 = np.arctan2(e_U[..., 0], np.hypot(e_U[..., 1], e_U[..., 2]))
-    # Spherical joints: angle between the leg direction in {M} and the mounting axis.
-    e_M = np.einsum("...kj,...ik->...ij", R_IM, e)
-    n = design.spherical_joint_axes
-    sph = np.arctan2(np.linalg.norm(cross(e_M, n), axis=-1), np.einsum("...ij,ij->...i", e_M, n))
+
+def _inverse_kinematics(design: HexapodDesign, p: np.ndarray, z: np.ndarray | None) -> LegKinematics:
+    """:func:`inverse_kinematics` of checked poses ``p (..., 6)`` and base poses ``z`` of the same shape (or
+    ``None``), in one compiled pass (:func:`leg_values`)."""
+    batch = p.shape[:-1]
+    n = math.prod(batch)
+    P = p.reshape(n, 6)
+    if P.dtype != np.float64 or not P.flags.c_contiguous:
+        P = np.ascontiguousarray(P, dtype=float)
+    if z is None:
+        Z = _NO_BASE
+    else:
+        Z = z.reshape(n, 6)
+        if Z.dtype != np.float64 or not Z.flags.c_contiguous:
+            Z = np.ascontiguousarray(Z, dtype=float)
+    buf = np.empty((n, _IK_SIZE))
+    zero = _ik_batch(P, Z, design_constants(design), buf)
+    if zero:
+        refuse_zero_length(buf[:, _IK_B : _IK_B + 6].reshape(batch + (6,)))
+    v3, v6 = batch + (6, 3), batch + (6,)
     return LegKinematics(
-        b=b,
-        leg_vectors=bvec,
-        unit_vectors=e,
-        base_points=u,
-        platform_points=o,
-        platform_arms=r,
-        base_arms=rho,
-        u_joint_angles=np.stack([theta1, theta2], axis=-1),
-        spherical_joint_angles=sph,
-        spindle_angles=(b - design.leg_length_min) / design.pitch,
-        R_IM=R_IM,
-        R_IB=R_IB,
+        b=buf[:, _IK_B : _IK_B + 6].reshape(v6),
+        leg_vectors=buf[:, _IK_BVEC : _IK_BVEC + 18].reshape(v3),
+        unit_vectors=buf[:, _IK_E : _IK_E + 18].reshape(v3),
+        base_points=buf[:, _IK_U : _IK_U + 18].reshape(v3),
+        platform_points=buf[:, _IK_O : _IK_O + 18].reshape(v3),
+        platform_arms=buf[:, _IK_R : _IK_R + 18].reshape(v3),
+        base_arms=buf[:, _IK_RHO : _IK_RHO + 18].reshape(v3),
+        u_joint_angles=buf[:, _IK_TH : _IK_TH + 12].reshape(batch + (6, 2)),
+        spherical_joint_angles=buf[:, _IK_SPH : _IK_SPH + 6].reshape(v6),
+        spindle_angles=buf[:, _IK_PHI : _IK_PHI + 6].reshape(v6),
+        R_IM=buf[:, _IK_RM : _IK_RM + 9].reshape(batch + (3, 3)),
+        R_IB=buf[:, _IK_RB : _IK_RB + 9].reshape(batch + (3, 3)),
     )
+
+
+_NO_BASE = np.zeros((0, 6))
+_NO_BASE.setflags(write=False)
+#: Layout of one pose's row of :func:`_ik_batch`'s output: b (6), spindle angles (6), leg vectors, unit vectors,
+#: U-joint centres, platform joint centres, platform arms, base arms (18 each, legs x xyz), U-joint angles (12,
+#: legs x 2), cone angles (6), R_IM, R_IB (9 each, row-major).
+_IK_B, _IK_PHI, _IK_BVEC, _IK_E, _IK_U, _IK_O, _IK_R, _IK_RHO = 0, 6, 12, 30, 48, 66, 84, 102
+_IK_TH, _IK_SPH, _IK_RM, _IK_RB, _IK_SIZE = 120, 132, 138, 147, 156
+
+#: Packed design constants of the compiled kernels (:func:`design_constants`), float: platform anchors (18), base
+#: anchors (18), R_BU (54), spherical axes (18), then the scalars at these offsets.
+DC_B_MIN, DC_B_MAX, DC_U_LIMIT, DC_S_LIMIT, DC_INV_L, DC_C_MAX = 108, 109, 110, 111, 112, 113
+DC_RADIUS, DC_EXCLUSION, DC_PLATES, DC_CLEAR_MIN, DC_HALF_DIAMETER, DC_PITCH = 114, 115, 116, 122, 123, 124
+DC_SIZE = 125
+_DESIGN_CONSTANTS: dict = {}
+
+
+def design_constants(design: HexapodDesign) -> np.ndarray:
+    """The design's constants packed for the compiled kernels (``DC_*`` offsets; read-only), computed once per
+    design object (designs are immutable)."""
+    hit = _DESIGN_CONSTANTS.get(id(design))
+    if hit is not None and hit[0]() is design:
+        return hit[1]
+    from .interference import interference_constants  # a cycle: interference imports this module
+
+    radius, exclusion, plates = interference_constants(design)
+    c = np.concatenate(
+        [
+            np.asarray(design.platform_anchors, dtype=float).ravel(),
+            np.asarray(design.base_anchors, dtype=float).ravel(),
+            np.asarray(design.u_joint_rotations, dtype=float).ravel(),
+            np.asarray(design.spherical_joint_axes, dtype=float).ravel(),
+            [design.leg_length_min, design.leg_length_max, design.u_joint_limit, design.spherical_joint_limit],
+            [1.0 / design.characteristic_length, design.max_condition_number, radius, exclusion],
+            np.asarray(plates, dtype=float).ravel(),
+            [design.min_leg_clearance, 0.5 * design.leg_diameter, design.pitch],
+        ]
+    ).astype(float)
+    assert c.shape == (DC_SIZE,)
+    c.setflags(write=False)
+    if len(_DESIGN_CONSTANTS) >= 256:  # designs made in a loop (a sweep): keep the cache small
+        _DESIGN_CONSTANTS.clear()
+    _DESIGN_CONSTANTS[id(design)] = (weakref.ref(design), c)
+    return c
+
+
+@njit(cache=True)
+def leg_values(pose, base_pose, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, th, sph) -> bool:
+    """:func:`inverse_kinematics` of one pose ``(6,)`` (and base pose ``(6,)`` when ``has_base``), compiled:
+    ``R, R_B (3, 3)``; per leg ``(6, 3)``: the arms ``r = R o_i`` and ``rho = R_B u_i``, the joint centres ``u``,
+    ``o`` and ``bvec = o - u`` in {I}; ``b (6,)``, ``e (6, 3)``, ``th (6, 2)`` (U-joint angles), ``sph (6,)``.
+    ``dc``: :func:`design_constants`. Returns whether a leg has zero length (its direction and angles are NaN)."""
+    rotation_from_cardan(pose[3:], R)
+    if has_base:
+        rotation_from_cardan(base_pose[3:], R_B)
+    zero = False
+    for i in range(6):
+        for k in range(3):
+            r[i, k] = R[k, 0] * dc[3 * i] + R[k, 1] * dc[3 * i + 1] + R[k, 2] * dc[3 * i + 2]
+            o[i, k] = pose[k] + r[i, k]
+            if has_base:
+                j = 18 + 3 * i
+                rho[i, k] = R_B[k, 0] * dc[j] + R_B[k, 1] * dc[j + 1] + R_B[k, 2] * dc[j + 2]
+                u[i, k] = base_pose[k] + rho[i, k]
+            else:
+                rho[i, k] = dc[18 + 3 * i + k]
+                u[i, k] = rho[i, k]
+            bvec[i, k] = o[i, k] - u[i, k]
+        bi = math.sqrt(bvec[i, 0] * bvec[i, 0] + bvec[i, 1] * bvec[i, 1] + bvec[i, 2] * bvec[i, 2])
+        b[i] = bi
+        if not bi > 0.0:
+            zero = True
+            bi = math.nan
+        e0, e1, e2 = bvec[i, 0] / bi, bvec[i, 1] / bi, bvec[i, 2] / bi
+        e[i, 0], e[i, 1], e[i, 2] = e0, e1, e2
+        # the direction in {B} (R_B^T e), then in the mounting frame {U_i} (R_BU^T e_B)
+        if has_base:
+            f0 = R_B[0, 0] * e0 + R_B[1, 0] * e1 + R_B[2, 0] * e2
+            f1 = R_B[0, 1] * e0 + R_B[1, 1] * e1 + R_B[2, 1] * e2
+            f2 = R_B[0, 2] * e0 + R_B[1, 2] * e1 + R_B[2, 2] * e2
+        else:
+            f0, f1, f2 = e0, e1, e2
+        j = 36 + 9 * i  # R_BU[i] row-major
+        g0 = dc[j] * f0 + dc[j + 3] * f1 + dc[j + 6] * f2
+        g1 = dc[j + 1] * f0 + dc[j + 4] * f1 + dc[j + 7] * f2
+        g2 = dc[j + 2] * f0 + dc[j + 5] * f1 + dc[j + 8] * f2
+        th[i, 0] = math.atan2(-g1, g2)
+        th[i, 1] = math.atan2(g0, math.hypot(g1, g2))
+        # the direction in {M} (R^T e) against the spherical joint's mounting axis
+        m0 = R[0, 0] * e0 + R[1, 0] * e1 + R[2, 0] * e2
+        m1 = R[0, 1] * e0 + R[1, 1] * e1 + R[2, 1] * e2
+        m2 = R[0, 2] * e0 + R[1, 2] * e1 + R[2, 2] * e2
+        j = 90 + 3 * i
+        a0, a1, a2 = dc[j], dc[j + 1], dc[j + 2]
+        c0, c1, c2 = m1 * a2 - m2 * a1, m2 * a0 - m0 * a2, m0 * a1 - m1 * a0
+        sph[i] = math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), m0 * a0 + m1 * a1 + m2 * a2)
+    return zero
+
+
+@njit(cache=True)
+def _ik_batch(pose, base_pose, dc, out) -> bool:
+    """:func:`leg_values` over poses ``(N, 6)`` (``base_pose (N, 6)``, or ``(0, 6)`` for a base at rest at {I})
+    into the rows of ``out (N, _IK_SIZE)``; returns whether a leg has zero length."""
+    has_base = base_pose.shape[0] > 0
+    zero = False
+    b_min, pitch = dc[DC_B_MIN], dc[DC_PITCH]
+    for k in range(pose.shape[0]):
+        row = out[k]
+        R, R_B = row[_IK_RM : _IK_RM + 9].reshape((3, 3)), row[_IK_RB : _IK_RB + 9].reshape((3, 3))
+        if not has_base:
+            for i in range(3):
+                for j in range(3):
+                    R_B[i, j] = 1.0 if i == j else 0.0
+        bk = row[_IK_B : _IK_B + 6]
+        z = leg_values(
+            pose[k], base_pose[k] if has_base else pose[k], has_base, dc, R, R_B,
+            row[_IK_R : _IK_R + 18].reshape((6, 3)), row[_IK_RHO : _IK_RHO + 18].reshape((6, 3)),
+            row[_IK_U : _IK_U + 18].reshape((6, 3)), row[_IK_O : _IK_O + 18].reshape((6, 3)),
+            row[_IK_BVEC : _IK_BVEC + 18].reshape((6, 3)), bk, row[_IK_E : _IK_E + 18].reshape((6, 3)),
+            row[_IK_TH : _IK_TH + 12].reshape((6, 2)), row[_IK_SPH : _IK_SPH + 6],
+        )  # fmt: skip
+        zero = zero or z
+        for i in range(6):
+            row[_IK_PHI + i] = (bk[i] - b_min) / pitch
+    return zero
 
 
 def leg_lengths_and_jacobian(

@@ -30,16 +30,25 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_array, as_non_negative, as_scalar, as_vector, broadcast_batch, require_design, require_finite
+from ._checks import (
+    as_array,
+    as_array_quick,
+    as_non_negative,
+    as_scalar,
+    as_vector,
+    broadcast_batch,
+    require_design,
+    require_finite,
+)
 from .design import HexapodDesign
 from .errors import DesignError, InputError, InputTypeError
 from .kinematics import LegKinematics, inverse_kinematics, refuse_zero_length
-from .rotations import cross, matrix_from_quaternion, quaternion_from_matrix, rotation_matrix, skew
+from .rotations import cross, matrix_from_quaternion, quaternion_from_matrix, skew
 from .tree_kernel import (
     CF_SIZE,
     CI_SIZE,
     LEG_COLUMNS,
-    tree_state_batch,
+    tree_state_cardan_batch,
     tree_state_poses,
     workspace_offsets,
 )
@@ -484,19 +493,19 @@ class HexapodModel:
         values ``legs (N, 6, 5)`` (see :class:`SampleState`).
         """
         n, nv = p.shape[0], self.nv
-        for name, x in (("pose", p), ("twist", V), ("acceleration", A), ("base_pose", z), ("base_twist", Vb),
-                        ("base_acceleration", Ab)):  # fmt: skip
-            if x.shape != (n, 6):  # the compiled kernel does not check bounds
-                raise InputError(f"{name}: expected shape ({n}, 6), got {x.shape}")
+        shape = (n, 6)
+        if not (p.shape == V.shape == A.shape == z.shape == Vb.shape == Ab.shape == shape):
+            for name, x in (("pose", p), ("twist", V), ("acceleration", A), ("base_pose", z), ("base_twist", Vb),
+                            ("base_acceleration", Ab)):  # fmt: skip
+                if x.shape != shape:  # the compiled kernel does not check bounds
+                    raise InputError(f"{name}: expected shape ({n}, 6), got {x.shape}")
         q, v, a = np.zeros((n, self.nq)), np.zeros((n, nv)), np.zeros((n, nv))
         S_P, S_B = np.zeros((n, nv, 6)), np.zeros((n, nv, 6))
         J_p, J_B, legs = np.empty((n, 6, 6)), np.empty((n, 6, 6)), np.empty((n, 6, LEG_COLUMNS))
-        c = np.ascontiguousarray
-        tree_state_batch(
-            rotation_matrix(p[:, 3:]), c(p[:, :3]), c(V), c(A), rotation_matrix(z[:, 3:]), c(z[:, :3]), c(Vb), c(Ab),
-            *self._kernel_constants, q, v, a, S_P, S_B, J_p, J_B, legs,
-        )  # fmt: skip
-        refuse_zero_length(legs[:, :, 0])  # its direction is undefined: the kernel's rows are NaN
+        p, V, A, z, Vb, Ab = (x if x.flags.c_contiguous and x.dtype == _F64 else np.ascontiguousarray(x, dtype=float)
+                              for x in (p, V, A, z, Vb, Ab))  # fmt: skip
+        if tree_state_cardan_batch(p, V, A, z, Vb, Ab, self._cf, self._ci, q, v, a, S_P, S_B, J_p, J_B, legs):
+            refuse_zero_length(legs[:, :, 0])  # its direction is undefined: the kernel's rows are NaN
         return q, v, a, S_P, S_B, J_p, J_B, legs
 
     def sample_state(self) -> SampleState:
@@ -880,6 +889,7 @@ class SampleState:
 
 _EYE3 = np.eye(3)
 _S3, _S6, _S33 = (3,), (6,), (3, 3)
+_F64 = np.dtype(np.float64)
 
 
 def _real(x: object, shape: tuple[int, ...], name: str) -> np.ndarray:
@@ -919,9 +929,10 @@ def _local(Rt: np.ndarray, V: np.ndarray) -> np.ndarray:
 
 
 def _batch(x: object, name: str, n: int | None = None) -> np.ndarray:
-    a = as_array(x, name, (6,))
-    a = np.atleast_2d(a)
-    if a.ndim != 2:
+    a = as_array_quick(x, name, _S6)
+    if a.ndim == 1:
+        a = a[None]
+    elif a.ndim != 2:
         raise InputError(f"{name}: expected shape (6,) or (N, 6), got {a.shape}")
     if n is not None and a.shape[0] != n:
         if a.shape[0] == 1:

@@ -272,6 +272,31 @@ def tree_state_batch(
 
 
 @njit(cache=True)
+def tree_state_cardan_batch(pose, V, A, base_pose, V_B, A_B, cf, ci, q, v, a, S_P, S_B, J_p, J_B, legs) -> bool:
+    """:func:`tree_state` over a batch of Cardan poses ``(N, 6)`` of the platform and the base (the rotations
+    from :func:`rotation_from_cardan`), the constants packed in ``cf``, ``ci`` (see below); every output gains a
+    leading ``(N,)``. The batched paths' one compiled call (:meth:`hexapod_pin.model.HexapodModel.compiled_arrays`).
+    Returns whether a leg has zero length (its rows are NaN: the caller refuses it)."""
+    zero = False
+    R, R_B = np.empty((3, 3)), np.empty((3, 3))
+    anchors, base_anchors = cf[0:18].reshape((6, 3)), cf[18:36].reshape((6, 3))
+    R_BU, axes = cf[36:90].reshape((6, 3, 3)), cf[90:108].reshape((6, 3))
+    leg_q, leg_v = ci[0:18].reshape((6, 3)), ci[18:36].reshape((6, 3))
+    for k in range(pose.shape[0]):
+        rotation_from_cardan(pose[k, 3:], R)
+        rotation_from_cardan(base_pose[k, 3:], R_B)
+        tree_state(
+            R, pose[k, :3], V[k], A[k], R_B, base_pose[k, :3], V_B[k], A_B[k], anchors, base_anchors, R_BU, axes,
+            cf[108], cf[109], ci[40] != 0, leg_q, leg_v, ci[36], ci[37], ci[38], ci[39],
+            q[k], v[k], a[k], S_P[k], S_B[k], J_p[k], J_B[k], legs[k],
+        )  # fmt: skip
+        for i in range(6):
+            if not legs[k, i, 0] > 0.0:
+                zero = True
+    return zero
+
+
+@njit(cache=True)
 def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
     """``R (3, 3)`` of the unit quaternion ``x[k:k+4] = (qx, qy, qz, qw)``."""
     qx, qy, qz, qw = x[k], x[k + 1], x[k + 2], x[k + 3]
@@ -424,6 +449,7 @@ __all__ = [
     "rotation_from_cardan",
     "tree_state",
     "tree_state_batch",
+    "tree_state_cardan_batch",
     "tree_state_packed",
     "tree_state_poses",
     "within_limits",

@@ -25,20 +25,30 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ._checks import LIMIT_TOLERANCE, as_array, broadcast_batch, require_design
+from ._checks import LIMIT_TOLERANCE, as_array, require_design
 from .design import HexapodDesign
 from .errors import InputError, SingularityError, WorkspaceError
-from .interference import PARTNERS, clearances_batch, interference_constants
+from .interference import PARTNERS, joint_centres
 from .interference_kernel import leg_clearances_kernel
 from .kinematics import (
-    base_points,
+    DC_B_MAX,
+    DC_B_MIN,
+    DC_C_MAX,
+    DC_CLEAR_MIN,
+    DC_EXCLUSION,
+    DC_HALF_DIAMETER,
+    DC_INV_L,
+    DC_PLATES,
+    DC_RADIUS,
+    DC_S_LIMIT,
+    DC_U_LIMIT,
+    _poses,
     check_pose_array,
+    design_constants,
     inverse_kinematics,
-    legs_kernel,
-    platform_jacobian,
-    scaled_jacobian,
+    leg_values,
+    refuse_zero_length,
 )
-from .tree_kernel import rotation_from_cardan
 
 #: :func:`require_in_workspace` trusts the compiled margins this far inside the accepted region (they agree with
 #: :func:`workspace_margins` to round-off, about 1e-15); closer to its edge the exact check decides.
@@ -110,73 +120,181 @@ def workspace_margins(design: HexapodDesign, pose: object, base_pose: object | N
     Raises:
         WorkspaceError: a leg of zero length (beyond the stroke; its joint angles are undefined).
     """
-    try:
-        legs = inverse_kinematics(design, pose, base_pose)
-    except SingularityError as err:
-        leg = getattr(err, "leg", None)
-        if leg is None:
-            raise
-        raise WorkspaceError(
-            leg,
-            "stroke",
-            0.0,
-            design.leg_length_min,
-            design.leg_length_max,
-            err.index,
-            "m",  # type: ignore[attr-defined]
-        ) from err
-    b = legs.b
-    stroke = np.minimum(b - design.leg_length_min, design.leg_length_max - b)
-    u = design.u_joint_limit - np.max(np.abs(legs.u_joint_angles), axis=-1)
-    s = design.spherical_joint_limit - legs.spherical_joint_angles
-    Js = scaled_jacobian(design, platform_jacobian(design, pose, base_pose, legs=legs))
-    sv = np.linalg.svd(Js, compute_uv=False)
-    cond = sv[..., 0] / np.maximum(sv[..., -1], np.finfo(float).tiny)
-    cmax = design.max_condition_number
-    half_stroke = 0.5 * (design.leg_length_max - design.leg_length_min)
-    clear, partner = _clearances(design, pose, base_pose, b.shape)
-    norm = np.stack(
-        [
-            stroke / half_stroke,
-            u / design.u_joint_limit,
-            s / design.spherical_joint_limit,
-            np.broadcast_to(((cmax - cond) / (cmax - 1.0))[..., None], b.shape),
-            (clear - design.min_leg_clearance) / (0.5 * design.leg_diameter),
-        ],
-        axis=-2,
-    )
-    flat = norm.reshape(norm.shape[:-2] + (len(LIMITS) * 6,))
-    k = np.argmin(flat, axis=-1)
-    limiting, leg = np.divmod(k, 6)
-    leg = np.where(limiting == 3, -1, leg)
-    margin = np.take_along_axis(flat, k[..., None], axis=-1)[..., 0]
-    return WorkspaceReport(
-        b=b,
-        stroke_margin=stroke,
-        u_joint_margin=u,
-        spherical_joint_margin=s,
-        condition_number=cond,
-        leg_clearance=clear,
-        clearance_partner=partner,
-        normalized=norm,
-        margin=margin,
-        limiting=limiting,
-        limiting_leg=leg,
-        inside=margin >= -LIMIT_TOLERANCE,
+    p, z = _poses(design, pose, base_pose)
+    batch = p.shape[:-1]
+    f, i = _margins(design, p, z)
+    v6 = batch + (6,)
+    m = f[:, _WM_MARGIN]
+    return _new(
+        WorkspaceReport,
+        b=f[:, _WM_B : _WM_B + 6].reshape(v6),
+        stroke_margin=f[:, _WM_STROKE : _WM_STROKE + 6].reshape(v6),
+        u_joint_margin=f[:, _WM_U : _WM_U + 6].reshape(v6),
+        spherical_joint_margin=f[:, _WM_S : _WM_S + 6].reshape(v6),
+        condition_number=f[:, _WM_COND].reshape(batch),
+        leg_clearance=f[:, _WM_CLEAR : _WM_CLEAR + 6].reshape(v6),
+        clearance_partner=i[:, 0:6].reshape(v6),
+        normalized=f[:, _WM_NORM : _WM_NORM + 6 * len(LIMITS)].reshape(batch + (len(LIMITS), 6)),
+        margin=m.reshape(batch),
+        limiting=i[:, 6].reshape(batch),
+        limiting_leg=i[:, 7].reshape(batch),
+        inside=(m >= -LIMIT_TOLERANCE).reshape(batch),
     )
 
 
-def _clearances(design: HexapodDesign, pose: object, base_pose: object | None, shape: tuple[int, ...]):
-    """The leg clearances and partners ``shape = (..., 6)`` of poses already checked by :func:`inverse_kinematics`."""
-    p = np.asarray(pose, dtype=float)
-    pf = np.ascontiguousarray(np.broadcast_to(p, shape).reshape(-1, 6))
-    if base_pose is None:
-        zf = np.zeros_like(pf)
-    else:
-        zf = np.ascontiguousarray(np.broadcast_to(np.asarray(base_pose, dtype=float), shape).reshape(-1, 6))
-    c, k = np.empty(pf.shape), np.empty(pf.shape, dtype=np.int64)
-    clearances_batch(design, pf, zf, c, k)
-    return c.reshape(shape), k.reshape(shape)
+def _new(cls: type, **fields: object) -> object:
+    """An instance of the frozen dataclass ``cls`` with these fields (every one of them), without the generated
+    ``__init__``'s one ``object.__setattr__`` per field (a few microseconds of a single call)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
+def _margins(design: HexapodDesign, p: np.ndarray, z: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The compiled margins (:func:`_margins_batch`) of checked poses ``p (..., 6)`` and base poses ``z`` of the
+    same shape (or ``None``): ``(N, _WM_SIZE)`` floats and ``(N, 8)`` ints.
+
+    Raises:
+        WorkspaceError: a leg of zero length (beyond the stroke; its joint angles are undefined).
+    """
+    n = math.prod(p.shape[:-1])
+    P = np.ascontiguousarray(p.reshape(n, 6), dtype=float)
+    Z = _NO_BASE if z is None else np.ascontiguousarray(z.reshape(n, 6), dtype=float)
+    f, i = np.empty((n, _WM_SIZE)), np.empty((n, 8), dtype=np.int64)
+    if _margins_batch(P, Z, design_constants(design), f, i):
+        b = f[:, _WM_B : _WM_B + 6].reshape(p.shape)
+        try:
+            refuse_zero_length(b)
+        except SingularityError as err:
+            raise WorkspaceError(
+                err.leg,
+                "stroke",
+                0.0,
+                design.leg_length_min,
+                design.leg_length_max,
+                err.index,
+                "m",  # type: ignore[attr-defined]
+            ) from err
+    return f, i
+
+
+_NO_BASE = np.zeros((0, 6))
+_NO_BASE.setflags(write=False)
+#: Layout of one pose's float row of :func:`_margins_batch`: b, the stroke, U-joint and spherical margins, the
+#: clearances (6 each), the normalised margins (5 x 6, :data:`LIMITS`' order), cond, the smallest margin.
+_WM_B, _WM_STROKE, _WM_U, _WM_S, _WM_CLEAR, _WM_NORM, _WM_COND, _WM_MARGIN, _WM_SIZE = 0, 6, 12, 18, 24, 30, 60, 61, 62
+
+
+@njit(cache=True)
+def condition_number6(J, W) -> float:
+    """The 2-norm condition number of ``J (6, 6)``: the ratio of its largest to its smallest singular value, by
+    one-sided Jacobi rotations on a copy in ``W (6, 6)`` (accurate singular values to a few ulp relative; a few
+    times faster than LAPACK's ``gesdd`` on a 6 x 6 through numba). ``sigma_max / tiny`` when singular."""
+    for r in range(6):
+        for c in range(6):
+            W[r, c] = J[r, c]
+    for _sweep in range(60):
+        rotated = False
+        for p in range(5):
+            for q in range(p + 1, 6):
+                alpha = beta = gamma = 0.0
+                for r in range(6):
+                    alpha += W[r, p] * W[r, p]
+                    beta += W[r, q] * W[r, q]
+                    gamma += W[r, p] * W[r, q]
+                if gamma == 0.0 or abs(gamma) <= 1e-16 * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.hypot(1.0, zeta))
+                c_ = 1.0 / math.sqrt(1.0 + t * t)
+                s_ = c_ * t
+                for r in range(6):
+                    wp, wq = W[r, p], W[r, q]
+                    W[r, p] = c_ * wp - s_ * wq
+                    W[r, q] = s_ * wp + c_ * wq
+        if not rotated:
+            break
+    hi, lo = 0.0, math.inf
+    for c in range(6):
+        acc = 0.0
+        for r in range(6):
+            acc += W[r, c] * W[r, c]
+        sv = math.sqrt(acc)
+        hi, lo = max(hi, sv), min(lo, sv)
+    return hi / max(lo, 2.2250738585072014e-308)
+
+
+@njit(cache=True)
+def _margins_batch(pose, base_pose, dc, f, ints) -> bool:
+    """:func:`workspace_margins` per pose ``(N, 6)`` (``base_pose (N, 6)``, or ``(0, 6)`` for a base at rest at
+    {I}), compiled, into ``f (N, _WM_SIZE)`` and ``ints (N, 8)``: the clearance partners (6), the limiting
+    constraint and its leg. The legs of :func:`~hexapod_pin.kinematics.leg_values` (the inverse kinematics'
+    arithmetic), ``cond`` of the scaled ``J_p`` (:func:`condition_number6`), the clearances of
+    :func:`~hexapod_pin.interference_kernel.leg_clearances_kernel` on the joint centres of
+    :func:`~hexapod_pin.interference.joint_centres` (the clearance functions' arithmetic). Returns whether a leg
+    has zero length (its row is then incomplete: the caller raises)."""
+    has_base = base_pose.shape[0] > 0
+    R, R_B, Rc, Rc_B = np.empty((3, 3)), np.eye(3), np.empty((3, 3)), np.empty((3, 3))
+    r, rho, u, o, bvec, e = (
+        np.empty((6, 3)),
+        np.empty((6, 3)),
+        np.empty((6, 3)),
+        np.empty((6, 3)),
+        np.empty((6, 3)),
+        np.empty((6, 3)),
+    )
+    uc, oc = np.empty((6, 3)), np.empty((6, 3))
+    th, sph, J, W = np.empty((6, 2)), np.empty(6), np.empty((6, 6)), np.empty((6, 6))
+    partner = np.empty(6, dtype=np.int64)
+    s1, s2, s3 = np.empty(3), np.empty(3), np.empty(3)
+    zero_base = np.zeros(6)
+    anchors, base_anchors = dc[0:18].reshape((6, 3)), dc[18:36].reshape((6, 3))
+    plates = dc[DC_PLATES : DC_PLATES + 6].reshape((2, 3))
+    b_min, b_max, u_limit, s_limit = dc[DC_B_MIN], dc[DC_B_MAX], dc[DC_U_LIMIT], dc[DC_S_LIMIT]
+    inv_L, c_max, radius, exclusion = dc[DC_INV_L], dc[DC_C_MAX], dc[DC_RADIUS], dc[DC_EXCLUSION]
+    clear_min, half_d = dc[DC_CLEAR_MIN], dc[DC_HALF_DIAMETER]
+    half_stroke = 0.5 * (b_max - b_min)
+    zero = False
+    for k in range(pose.shape[0]):
+        bp = base_pose[k] if has_base else zero_base
+        row = f[k]
+        b = row[_WM_B : _WM_B + 6]
+        if leg_values(pose[k], bp, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, th, sph):
+            zero = True
+            continue
+        joint_centres(pose[k], bp, anchors, base_anchors, Rc, Rc_B, uc, oc)
+        clear = row[_WM_CLEAR : _WM_CLEAR + 6]
+        leg_clearances_kernel(uc, oc, Rc_B, bp[:3], Rc, pose[k, :3], radius, exclusion, plates, clear, partner,
+                              s1, s2, s3)  # fmt: skip
+        for i in range(6):
+            e0, e1, e2 = e[i, 0], e[i, 1], e[i, 2]
+            J[i, 0], J[i, 1], J[i, 2] = e0, e1, e2
+            J[i, 3] = (r[i, 1] * e2 - r[i, 2] * e1) * inv_L
+            J[i, 4] = (r[i, 2] * e0 - r[i, 0] * e2) * inv_L
+            J[i, 5] = (r[i, 0] * e1 - r[i, 1] * e0) * inv_L
+        cond = condition_number6(J, W)
+        row[_WM_COND] = cond
+        nc = (c_max - cond) / (c_max - 1.0)
+        for i in range(6):
+            stroke = min(b[i] - b_min, b_max - b[i])
+            um = u_limit - max(abs(th[i, 0]), abs(th[i, 1]))
+            sm = s_limit - sph[i]
+            row[_WM_STROKE + i], row[_WM_U + i], row[_WM_S + i] = stroke, um, sm
+            row[_WM_NORM + i] = stroke / half_stroke
+            row[_WM_NORM + 6 + i] = um / u_limit
+            row[_WM_NORM + 12 + i] = sm / s_limit
+            row[_WM_NORM + 18 + i] = nc
+            row[_WM_NORM + 24 + i] = (clear[i] - clear_min) / half_d
+            ints[k, i] = partner[i]
+        best, at = row[_WM_NORM], 0
+        for j in range(1, 30):
+            if row[_WM_NORM + j] < best:
+                best, at = row[_WM_NORM + j], j
+        row[_WM_MARGIN] = best
+        ints[k, 6] = at // 6
+        ints[k, 7] = -1 if at // 6 == 3 else at % 6
+    return zero
 
 
 def check_pose(design: HexapodDesign, pose: object, base_pose: object | None = None) -> WorkspaceReport:
@@ -186,7 +304,7 @@ def check_pose(design: HexapodDesign, pose: object, base_pose: object | None = N
     interference a :class:`LegInterferenceError` that also names the other leg or the plate.
     """
     rep = workspace_margins(design, pose, base_pose)
-    if np.all(rep.inside):
+    if rep.inside.all():
         return rep
     bad = np.argwhere(~np.asarray(rep.inside))
     idx = tuple(int(i) for i in bad[0]) if rep.inside.ndim else ()
@@ -303,87 +421,46 @@ def orientation_workspace(
 
 def require_in_workspace(design: HexapodDesign, pose: object, base_pose: object | None = None) -> None:
     """:func:`check_pose` without the report, for the hot paths (forward kinematics, dynamics): the smallest
-    normalised margin of each pose from one compiled pass (:func:`_smallest_margins`); only a pose within
-    :data:`FAST_MARGIN_GUARD` of a limit, or beyond one, goes through :func:`check_pose`, which decides and names
-    the limit. The decisions are those of :func:`check_pose` (a test compares the margins over the workspace
-    and beyond it)."""
-    require_design(design)
-    p = check_pose_array(pose, "pose")
-    z = None if base_pose is None else check_pose_array(base_pose, "base_pose")
-    shape = p.shape if z is None else broadcast_batch(("pose", "base_pose"), (p, z)) + (6,)
-    pf = np.broadcast_to(p, shape).reshape(-1, 6)
-    zf = np.zeros_like(pf) if z is None else np.broadcast_to(z, shape).reshape(-1, 6)
-    if np.all(smallest_margins(design, pf, zf) > FAST_MARGIN_GUARD - LIMIT_TOLERANCE):
+    normalised margin of each pose from one compiled pass (:func:`_margins_batch`, the same values as
+    :func:`workspace_margins`); only when a pose is beyond a limit (or within :data:`FAST_MARGIN_GUARD` of one)
+    does :func:`check_pose` decide and name the limit."""
+    p, z = _poses(design, pose, base_pose)
+    require_in_workspace_checked(design, p, z)
+
+
+def require_in_workspace_checked(design: HexapodDesign, p: np.ndarray, z: np.ndarray | None) -> None:
+    """:func:`require_in_workspace` of checked poses ``p (..., 6)`` and base poses ``z`` of the same shape (or
+    ``None``): the public functions' single validation passes them on."""
+    n = math.prod(p.shape[:-1])
+    P = np.ascontiguousarray(p.reshape(n, 6), dtype=float)
+    Z = _NO_BASE if z is None else np.ascontiguousarray(z.reshape(n, 6), dtype=float)
+    if _smallest_margins(P, Z, design_constants(design), np.empty(n)) > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:
         return
-    check_pose(design, pose, base_pose)
+    check_pose(design, p, z)
 
 
 def smallest_margins(design: HexapodDesign, pose: np.ndarray, base_pose: np.ndarray) -> np.ndarray:
     """The smallest normalised margin (:attr:`WorkspaceReport.margin`) of poses ``(N, 6)`` with base poses
     ``(N, 6)`` in {I}, compiled; no input checks."""
     out = np.empty(pose.shape[0])
-    c = np.ascontiguousarray
-    radius, exclusion, plates = interference_constants(design)
-    _smallest_margins(
-        c(pose, dtype=float), c(base_pose, dtype=float), c(design.platform_anchors, dtype=float),
-        c(design.base_anchors, dtype=float), c(design.u_joint_rotations, dtype=float),
-        c(design.spherical_joint_axes, dtype=float), float(design.leg_length_min), float(design.leg_length_max),
-        float(design.u_joint_limit), float(design.spherical_joint_limit), 1.0 / design.characteristic_length,
-        float(design.max_condition_number), radius, exclusion, plates, float(design.min_leg_clearance),
-        2.0 / design.leg_diameter, out,
-    )  # fmt: skip
+    P, Z = np.ascontiguousarray(pose, dtype=float), np.ascontiguousarray(base_pose, dtype=float)
+    _smallest_margins(P, Z, design_constants(design), out)
     return out
 
 
 @njit(cache=True)
-def _smallest_margins(pose, base_pose, anchors, base_anchors, R_BU, axes, b_min, b_max, u_limit, s_limit, inv_L,
-                      c_max, radius, exclusion, plates, clear_min, inv_r, out) -> None:  # fmt: skip
-    """:func:`workspace_margins`'s ``margin`` per pose: the legs of :func:`~hexapod_pin.kinematics.legs_kernel`,
-    the leg direction in {U_i} for the U-joint angles and in {M} for the cone angle (as :func:`inverse_kinematics`),
-    the scaled ``cond(J_p)`` and the leg clearances (:func:`~hexapod_pin.interference_kernel.leg_clearances_kernel`,
-    with ``o_i = u_i + b_i e_i``)."""
-    half_stroke = 0.5 * (b_max - b_min)
-    R, R_B, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((6, 3))
-    b, J = np.empty(6), np.empty((6, 6))
-    o, clear, partner = np.empty((6, 3)), np.empty(6), np.empty(6, dtype=np.int64)
-    s1, s2, s3 = np.empty(3), np.empty(3), np.empty(3)
+def _smallest_margins(pose, base_pose, dc, out) -> float:
+    """``out (N,)``: :func:`_margins_batch`'s smallest margin per pose, one pose at a time (no other output), NaN
+    for a pose with a leg of zero length; returns the smallest of them (NaN if any is: it fails every test)."""
+    f, ints = np.empty((1, _WM_SIZE)), np.empty((1, 8), dtype=np.int64)
+    worst = math.inf
+    has_base = base_pose.shape[0] > 0
     for k in range(pose.shape[0]):
-        rotation_from_cardan(pose[k, 3:], R)
-        base_points(base_pose[k], base_anchors, R_B, u)
-        legs_kernel(R, pose[k, :3], u, anchors, b, J)
-        for i in range(6):
-            for r in range(3):
-                o[i, r] = pose[k, r] + R[r, 0] * anchors[i, 0] + R[r, 1] * anchors[i, 1] + R[r, 2] * anchors[i, 2]
-        leg_clearances_kernel(u, o, R_B, base_pose[k, :3], R, pose[k, :3], radius, exclusion, plates, clear,
-                              partner, s1, s2, s3)  # fmt: skip
-        worst = np.inf
-        for i in range(6):
-            worst = min(worst, (clear[i] - clear_min) * inv_r)
-            e0, e1, e2 = J[i, 0], J[i, 1], J[i, 2]
-            worst = min(worst, min(b[i] - b_min, b_max - b[i]) / half_stroke)
-            # the direction in {B}, then in {U_i}
-            f0 = R_B[0, 0] * e0 + R_B[1, 0] * e1 + R_B[2, 0] * e2
-            f1 = R_B[0, 1] * e0 + R_B[1, 1] * e1 + R_B[2, 1] * e2
-            f2 = R_B[0, 2] * e0 + R_B[1, 2] * e1 + R_B[2, 2] * e2
-            g0 = R_BU[i, 0, 0] * f0 + R_BU[i, 1, 0] * f1 + R_BU[i, 2, 0] * f2
-            g1 = R_BU[i, 0, 1] * f0 + R_BU[i, 1, 1] * f1 + R_BU[i, 2, 1] * f2
-            g2 = R_BU[i, 0, 2] * f0 + R_BU[i, 1, 2] * f1 + R_BU[i, 2, 2] * f2
-            th1 = math.atan2(-g1, g2)
-            th2 = math.atan2(g0, math.hypot(g1, g2))
-            worst = min(worst, (u_limit - max(abs(th1), abs(th2))) / u_limit)
-            # the direction in {M} against the spherical joint's axis
-            m0 = R[0, 0] * e0 + R[1, 0] * e1 + R[2, 0] * e2
-            m1 = R[0, 1] * e0 + R[1, 1] * e1 + R[2, 1] * e2
-            m2 = R[0, 2] * e0 + R[1, 2] * e1 + R[2, 2] * e2
-            a = axes[i]
-            c0, c1, c2 = m1 * a[2] - m2 * a[1], m2 * a[0] - m0 * a[2], m0 * a[1] - m1 * a[0]
-            sph = math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), m0 * a[0] + m1 * a[1] + m2 * a[2])
-            worst = min(worst, (s_limit - sph) / s_limit)
-            for j in range(3, 6):
-                J[i, j] *= inv_L
-        sv = np.linalg.svd(J)[1]
-        cond = sv[0] / max(sv[-1], 2.2250738585072014e-308)
-        out[k] = min(worst, (c_max - cond) / (c_max - 1.0))
+        zero = _margins_batch(pose[k : k + 1], base_pose[k : k + 1] if has_base else base_pose, dc, f, ints)
+        out[k] = math.nan if zero else f[0, _WM_MARGIN]
+        if not out[k] >= worst:
+            worst = out[k]
+    return worst
 
 
 __all__ = [
@@ -394,10 +471,12 @@ __all__ = [
     "check_leg_lengths",
     "check_pose",
     "check_pose_array",
+    "condition_number6",
     "limit_bounds",
     "orientation_workspace",
     "position_workspace",
     "require_in_workspace",
+    "require_in_workspace_checked",
     "smallest_margins",
     "workspace_margins",
 ]

@@ -1,0 +1,168 @@
+"""Single calls: each public function on one sample (checks on, model prebuilt) against ``pin.rnea`` and ``pin.crba``.
+
+Run: ``python benchmarks/bench_single_call.py [--rounds 200] [--inner 20] [--quick] [--out DIR]``.
+
+Every round calls each function ``--inner`` times in a row (a warm call, as in a loop over samples) and records
+the mean of those calls; the functions take turns round by round, so that a load change on the shared machine hits
+them alike. The ratios are the medians of the rounds' ratios to ``pin.rnea`` and to ``pin.crba + pin.rnea`` of the
+same round, on the same model (the default ``HexapodModel``: mimic spindles, moving base; ``crba`` in the model's
+faster convention, :attr:`~hexapod_pin.model.HexapodModel.crba_convention`; both at the tree state of the pose).
+
+Targets (issue 12, section 5): ``inverse_dynamics``, ``forward_dynamics`` and ``mass_matrix`` <= 3 x
+(``crba + rnea``); ``inverse_kinematics`` <= 4 x ``rnea``; ``forward_kinematics`` from a nearby guess <= 8 x
+``rnea``; ``check_pose`` <= 4 x ``rnea``.
+
+The full run also times ``python -m hexapod_pin`` (the default 4 s study) in a subprocess with an empty numba cache
+(``NUMBA_CACHE_DIR`` a fresh temporary directory), then again with that cache filled (target <= 10 s for the first
+run). ``--quick`` is a smoke run (few rounds, no subprocess; figures meaningless).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from _common import RESULTS, write_report
+
+from hexapod_pin import HexapodDesign
+from hexapod_pin.dynamics import forward_dynamics, inverse_dynamics, mass_matrix
+from hexapod_pin.forward_kinematics import forward_kinematics
+from hexapod_pin.kinematics import inverse_kinematics
+from hexapod_pin.model import HexapodModel
+from hexapod_pin.workspace import check_pose
+
+#: name -> (reference, target ratio): ``"rnea"`` or ``"crba+rnea"``.
+TARGETS = {
+    "inverse_dynamics": ("crba+rnea", 3.0),
+    "forward_dynamics": ("crba+rnea", 3.0),
+    "mass_matrix": ("crba+rnea", 3.0),
+    "inverse_kinematics": ("rnea", 4.0),
+    "forward_kinematics": ("rnea", 8.0),
+    "check_pose": ("rnea", 4.0),
+}
+#: Target for ``python -m hexapod_pin`` with an empty numba cache [s].
+TARGET_FIRST_RUN_S = 10.0
+
+
+def calls(design: HexapodDesign, hm: HexapodModel, seed: int = 12) -> dict:
+    """The timed calls on one sample near the home pose (seeded), the Pinocchio references first."""
+    rng = np.random.default_rng(seed)
+    pose = design.home_pose + rng.uniform(-1, 1, 6) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05]
+    twist = rng.uniform(-1, 1, 6) * [0.1, 0.1, 0.1, 0.3, 0.3, 0.3]
+    acc = rng.uniform(-1, 1, 6) * [2.0, 2.0, 2.0, 5.0, 5.0, 5.0]
+    moments = rng.uniform(-1, 1, 6) * 0.5
+    b = inverse_kinematics(design, pose).b
+    # A nearby guess: the previous sample of a 1 kHz trajectory moving at 0.1 m/s and 0.3 rad/s.
+    guess = pose - 1e-3 * twist
+    st = hm.tree_state(pose, twist, acc)
+    q, v, a = st.q[0].copy(), st.v[0].copy(), st.a[0].copy()
+    m, d, conv = hm.model, hm.data, hm.crba_convention
+    return {
+        "rnea": lambda: pin.rnea(m, d, q, v, a),
+        "crba": lambda: pin.crba(m, d, q, conv),
+        "inverse_dynamics": lambda: inverse_dynamics(hm, pose, twist, acc),
+        "forward_dynamics": lambda: forward_dynamics(hm, pose, twist, moments),
+        "mass_matrix": lambda: mass_matrix(hm, pose),
+        "inverse_kinematics": lambda: inverse_kinematics(design, pose),
+        "forward_kinematics": lambda: forward_kinematics(design, b, guess),
+        "check_pose": lambda: check_pose(design, pose),
+    }
+
+
+def time_rounds(funcs: dict, rounds: int, inner: int) -> dict[str, np.ndarray]:
+    """Per round and function, the mean time [s] of ``inner`` calls in a row; the functions take turns."""
+    for f in funcs.values():
+        for _ in range(max(3, inner)):
+            f()
+    out = {k: np.empty(rounds) for k in funcs}
+    clock = time.perf_counter
+    for r in range(rounds):
+        for name, f in funcs.items():
+            t0 = clock()
+            for _ in range(inner):
+                f()
+            out[name][r] = (clock() - t0) / inner
+    return out
+
+
+def first_run(timeout: float = 600.0) -> dict:
+    """Wall time [s] of ``python -m hexapod_pin`` with an empty numba cache, then with that cache filled."""
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="numba_cache_") as cache:
+        env["NUMBA_CACHE_DIR"] = cache
+        for label in ("empty_cache_s", "filled_cache_s"):
+            t0 = time.perf_counter()
+            proc = subprocess.run([sys.executable, "-m", "hexapod_pin"], env=env, capture_output=True, text=True,
+                                  timeout=timeout, cwd=root)  # fmt: skip
+            out[label] = time.perf_counter() - t0
+            out[label.replace("_s", "_status")] = proc.returncode
+    return out
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=200)
+    ap.add_argument("--inner", type=int, default=20)
+    ap.add_argument("--quick", action="store_true", help="a smoke run: 3 rounds of 2 calls, no first-run row")
+    ap.add_argument("--no-first-run", action="store_true", help="skip the empty-numba-cache row")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    rounds, inner = (3, 2) if args.quick else (args.rounds, args.inner)
+    design = HexapodDesign.default()
+    hm = HexapodModel(design)
+    t = time_rounds(calls(design, hm), rounds, inner)
+    ref = {"rnea": t["rnea"], "crba+rnea": t["crba"] + t["rnea"]}
+    rows = []
+    for name, (against, target) in TARGETS.items():
+        ratio = float(np.median(t[name] / ref[against]))
+        rows.append({
+            "call": name,
+            "us": 1e6 * float(np.median(t[name])),
+            "ratio_rnea": float(np.median(t[name] / t["rnea"])),
+            "ratio_crba_rnea": float(np.median(t[name] / ref["crba+rnea"])),
+            "against": against,
+            "ratio": ratio,
+            "target": target,
+            "met": ratio <= target,
+        })  # fmt: skip
+    us_rnea, us_crba = 1e6 * float(np.median(t["rnea"])), 1e6 * float(np.median(t["crba"]))
+    lines = [
+        f"One call each (checks on, default model prebuilt: {hm!r}), {rounds} rounds of {inner} calls, medians; "
+        f"`pin.rnea` {us_rnea:.1f} us, `pin.crba` {us_crba:.1f} us in the same rounds.",
+        "",
+        "| call | time [us] | / rnea | / (crba + rnea) | target | status |",
+        "| --- | ---: | ---: | ---: | --- | --- |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| `{r['call']}` | {r['us']:.1f} | {r['ratio_rnea']:.1f} | {r['ratio_crba_rnea']:.1f} "
+            f"| <= {r['target']:g} x {r['against']} | {'met' if r['met'] else 'missed'} |"
+        )
+    result: dict = {"rounds": rounds, "inner": inner, "rnea_us": us_rnea, "crba_us": us_crba, "rows": rows}
+    if not (args.quick or args.no_first_run):
+        fr = first_run()
+        fr["met"] = fr["empty_cache_s"] <= TARGET_FIRST_RUN_S
+        result["first_run"] = fr
+        lines.append(
+            f"\n`python -m hexapod_pin` with an empty numba cache: {fr['empty_cache_s']:.1f} s (exit "
+            f"{fr['empty_cache_status']}), then {fr['filled_cache_s']:.1f} s with that cache filled; target <= "
+            f"{TARGET_FIRST_RUN_S:g} s: {'met' if fr['met'] else 'missed'}."
+        )
+    met = all(r["met"] for r in rows) and result.get("first_run", {}).get("met", True)
+    result["verdict"] = "met" if met else "missed"
+    write_report(args.out, "single_call", result, "\n".join(lines))
+    return result
+
+
+if __name__ == "__main__":
+    main()
