@@ -22,16 +22,16 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from ._checks import as_array, as_count, as_positive, broadcast_batch, require_design
+from ._checks import as_array_quick, as_count, as_positive, broadcast_batch, require_design
 from .assembly_modes import nearest_other_mode
 from .design import HexapodDesign
 from .errors import AssemblyModeError, ConvergenceError, InputError, SingularityError, WorkspaceError
-from .kinematics import check_pose_array, legs_kernel
+from .kinematics import DC_INV_L, design_constants, legs_kernel
 from .loop_kernel import _lu_factor6, _lu_solve6
 from .rotations import CARDAN_SINGULAR_COS, cardan_angles, rotation_matrix
 from .singularity import PARALLEL_SINGULAR_COND
 from .tree_kernel import cardan_from_rotation, rotation_from_cardan
-from .workspace import check_leg_lengths, require_in_workspace
+from .workspace import check_leg_lengths_checked, require_in_workspace_checked
 
 #: Default residual tolerance on the leg lengths [m]; about 1e4 ulp of a 1 m leg, far below any sensor.
 FK_TOLERANCE = 1e-12
@@ -105,52 +105,53 @@ def forward_kinematics(
         ConvergenceError: the tolerance was not reached within ``max_iter`` (no solution for ``b``, or a poor guess).
     """
     require_design(design)
-    b = as_array(b, "b", (6,))
-    g = check_pose_array(guess, "guess")
+    b = as_array_quick(b, "b", _S6)
+    g = as_array_quick(guess, "guess", _S6)
     tol = as_positive(tol, "tol")
     max_iter = as_count(max_iter, "max_iter", 0, FK_MAX_ITERATIONS_LIMIT)
     if not isinstance(report_modes, (bool, np.bool_)):
         raise InputError(f"report_modes: expected True or False, got {report_modes!r}")
     if base_pose is None:
-        batch = broadcast_batch(("b", "guess"), (b, g))
+        batch = b.shape[:-1] if b.shape == g.shape else broadcast_batch(("b", "guess"), (b, g))
     else:
-        z = check_pose_array(base_pose, "base_pose")
+        z = as_array_quick(base_pose, "base_pose", _S6)
         batch = broadcast_batch(("b", "guess", "base_pose"), (b, g, z))
     if check_workspace:
-        check_leg_lengths(design, b)
+        check_leg_lengths_checked(design, b)
     shape = batch + (6,)
-    n = int(np.prod(batch, dtype=int))
-    bf = np.broadcast_to(b, shape).reshape(n, 6)
-    gf = np.broadcast_to(g, shape).reshape(n, 6)
+    n = math.prod(batch)
+    bf = _flat(b, shape, n)
+    gf = _flat(g, shape, n)
     if base_pose is None:
-        u = np.broadcast_to(design.base_anchors, (n, 6, 3))
+        u = _base_anchors(design)
+        zf = None
     else:
-        zf = np.broadcast_to(z, shape).reshape(n, 6)
+        zf = _flat(z, shape, n)
         R_IB = rotation_matrix(zf[:, 3:])
-        u = zf[:, None, :3] + np.einsum("njk,ik->nij", R_IB, design.base_anchors)
-
-    u = np.ascontiguousarray(u, dtype=float)
+        u = np.ascontiguousarray(zf[:, None, :3] + np.einsum("njk,ik->nij", R_IB, design.base_anchors), dtype=float)
     R, pose, cb = np.empty((n, 3, 3)), np.empty((n, 6)), np.empty(n)
     iters, res, det = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n)
     status, at, cond = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64), np.zeros(n)
-    _newton(
-        np.ascontiguousarray(bf), np.ascontiguousarray(gf, dtype=float), u,
-        np.ascontiguousarray(design.platform_anchors, dtype=float), 1.0 / design.characteristic_length, float(tol),
-        int(max_iter), bool(allow_mode_change), PARALLEL_SINGULAR_COND, MAX_TRANSLATION_STEP, MAX_ROTATION_STEP,
-        R, pose, cb, iters, res, det, status, at, cond,
+    outcome = _newton(
+        bf, gf, u, design_constants(design), float(tol), int(max_iter), bool(allow_mode_change), PARALLEL_SINGULAR_COND,
+        MAX_TRANSLATION_STEP, MAX_ROTATION_STEP, CARDAN_SINGULAR_COS, R, pose, cb, iters, res, det, status, at, cond,
     )  # fmt: skip
-    _raise_failures(status, at, cond, det, iters, res, tol, batch)
-    if np.any(cb < CARDAN_SINGULAR_COS):
+    if outcome & _ANY_FAILURE:
+        _raise_failures(status, at, cond, det, iters, res, tol, batch)
+    if outcome & _ANY_CARDAN:
         cardan_angles(R[cb < CARDAN_SINGULAR_COS])  # raises the SingularityError with its message
-    out = ForwardKinematicsResult(
+    out = _new(
+        ForwardKinematicsResult,
         pose=pose.reshape(shape),
         iterations=iters.reshape(batch),
         residual=res.reshape(batch),
         det_J=det.reshape(batch),
+        other_mode_distance=None,
+        other_mode_pose=None,
     )
     if check_workspace and not allow_mode_change:
         try:
-            require_in_workspace(design, out.pose, base_pose)
+            require_in_workspace_checked(design, out.pose, None if zf is None else zf.reshape(shape))
         except WorkspaceError as err:
             raise AssemblyModeError(
                 f"forward kinematics converged to a pose outside the workspace ({err}): another assembly "
@@ -160,6 +161,31 @@ def forward_kinematics(
         dist, other = _other_modes(design, bf, pose, None if base_pose is None else zf, batch)
         out = replace(out, other_mode_distance=dist.reshape(batch), other_mode_pose=other.reshape(shape))
     return out
+
+
+_S6 = (6,)
+_F64 = np.dtype(np.float64)
+
+
+def _flat(x: np.ndarray, shape: tuple[int, ...], n: int) -> np.ndarray:
+    """``x`` broadcast to ``shape`` as a contiguous ``float64`` array ``(n, 6)`` (``x`` itself when it is one)."""
+    if x.shape != shape:
+        x = np.broadcast_to(x, shape)
+    x = x.reshape(n, 6)
+    return x if x.flags.c_contiguous and x.dtype == _F64 else np.ascontiguousarray(x, dtype=float)
+
+
+def _base_anchors(design: HexapodDesign) -> np.ndarray:
+    """The U-joint centres of a base at rest at {I}, ``(1, 6, 3)`` (the kernel's ``u`` for every sample)."""
+    return design_constants(design)[18:36].reshape(1, 6, 3)
+
+
+def _new(cls: type, **fields: object) -> object:
+    """An instance of the frozen dataclass ``cls`` with these fields (every one), without the generated
+    ``__init__``'s one ``object.__setattr__`` per field."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
 
 
 def _other_modes(
@@ -185,6 +211,8 @@ def _at(i: int, batch: tuple[int, ...]) -> str:
 
 #: Per-sample outcomes of :func:`_newton`.
 _CONVERGED, _SINGULAR, _MODE_CHANGE, _NOT_CONVERGED, _ZERO_LENGTH = 0, 1, 2, 3, 4
+#: Bits of :func:`_newton`'s return value: a sample did not converge; a solution at the Cardan singularity.
+_ANY_FAILURE, _ANY_CARDAN = 1, 2
 
 
 def _raise_failures(status, at, cond, det, iters, res, tol, batch) -> None:
@@ -238,12 +266,13 @@ def _rotate(theta, R) -> None:
 
 
 @njit(cache=True)
-def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singular_cond, max_trans, max_rot,
-            R, pose, cb, iters, res, det, status, at, cond) -> None:  # fmt: skip
+def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, max_trans, max_rot, cardan_cos,
+            R, pose, cb, iters, res, det, status, at, cond) -> int:  # fmt: skip
     """The Newton iteration of :func:`forward_kinematics` per sample, compiled.
 
-    ``b (N, 6)``; ``guess (N, 6)``: the guesses; ``u (N, 6, 3)``: the U-joint centres in {I}; ``anchors (6, 3)``
-    in {M}; ``inv_L``: the Jacobian's angular scaling. Writes the solutions' rotations ``R (N, 3, 3)`` and poses
+    ``b (N, 6)``; ``guess (N, 6)``: the guesses; ``u (N, 6, 3)`` (or ``(1, 6, 3)`` for all): the U-joint centres in
+    {I}; ``dc``: the design's constants (:func:`~hexapod_pin.kinematics.design_constants`: the anchors in {M}, the
+    Jacobian's angular scaling ``1 / L``). Writes the solutions' rotations ``R (N, 3, 3)`` and poses
     ``pose (N, 6)`` (Cardan, alpha and gamma unwrapped to the guess's branch: continuity along trajectories) with
     ``cb (N,)`` = cos(beta) (the caller refuses the Cardan singularity), and per sample
     the iterations, the residual, ``det`` of the scaled ``J_p``, the outcome ``status`` (``_CONVERGED``,
@@ -257,8 +286,11 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
     """
     bl, J, Js, LU = np.empty(6), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
     r, step, piv = np.empty(6), np.empty(6), np.empty(6, dtype=np.int64)
+    anchors, inv_L = dc[0:18].reshape((6, 3)), dc[DC_INV_L]
     t = pose[:, :3]
+    outcome = 0
     for k in range(b.shape[0]):
+        uk = u[0] if u.shape[0] == 1 else u[k]
         rotation_from_cardan(guess[k, 3:], R[k])
         for i in range(3):
             t[k, i] = guess[k, i]
@@ -266,7 +298,7 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
         crossed = -1  # the iteration that crossed det J_p = 0 (without allow_mode_change), or -1
         status[k] = _NOT_CONVERGED
         for it in range(max_iter + 1):
-            legs_kernel(R[k], t[k], u[k], anchors, bl, J)
+            legs_kernel(R[k], t[k], uk, anchors, bl, J)
             worst = 0.0
             zero = -1
             for i in range(6):
@@ -329,3 +361,8 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
         cb[k] = cardan_from_rotation(R[k], pose[k])
         for j in (3, 5):
             pose[k, j] += 2.0 * np.pi * np.round((guess[k, j] - pose[k, j]) / (2.0 * np.pi))
+        if status[k] != _CONVERGED:
+            outcome |= _ANY_FAILURE
+        if cb[k] < cardan_cos:
+            outcome |= _ANY_CARDAN
+    return outcome

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ._checks import as_array, broadcast_batch, require_design
+from ._checks import as_array, as_array_quick, broadcast_batch, require_design
 from .design import HexapodDesign
 from .errors import SingularityError
 from .rotations import angular_velocity_matrix, cross
@@ -77,7 +77,7 @@ class LegKinematics:
 
 def check_pose_array(pose: object, name: str = "pose") -> np.ndarray:
     """Validate a pose array ``(..., 6)`` [m, rad]; raise :class:`~hexapod_pin.errors.InputError` if bad."""
-    return as_array(pose, name, (6,))
+    return as_array_quick(pose, name, _S6)
 
 
 def _poses(design: object, pose: object, base_pose: object | None) -> tuple[np.ndarray, np.ndarray | None]:
@@ -141,7 +141,8 @@ def _inverse_kinematics(design: HexapodDesign, p: np.ndarray, z: np.ndarray | No
     if zero:
         refuse_zero_length(buf[:, _IK_B : _IK_B + 6].reshape(batch + (6,)))
     v3, v6 = batch + (6, 3), batch + (6,)
-    return LegKinematics(
+    obj = object.__new__(LegKinematics)  # the frozen dataclass without its __init__'s per-field __setattr__
+    obj.__dict__.update(
         b=buf[:, _IK_B : _IK_B + 6].reshape(v6),
         leg_vectors=buf[:, _IK_BVEC : _IK_BVEC + 18].reshape(v3),
         unit_vectors=buf[:, _IK_E : _IK_E + 18].reshape(v3),
@@ -155,8 +156,10 @@ def _inverse_kinematics(design: HexapodDesign, p: np.ndarray, z: np.ndarray | No
         R_IM=buf[:, _IK_RM : _IK_RM + 9].reshape(batch + (3, 3)),
         R_IB=buf[:, _IK_RB : _IK_RB + 9].reshape(batch + (3, 3)),
     )
+    return obj
 
 
+_S6 = (6,)
 _NO_BASE = np.zeros((0, 6))
 _NO_BASE.setflags(write=False)
 #: Layout of one pose's row of :func:`_ik_batch`'s output: b (6), spindle angles (6), leg vectors, unit vectors,

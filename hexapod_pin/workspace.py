@@ -123,8 +123,25 @@ def workspace_margins(design: HexapodDesign, pose: object, base_pose: object | N
     p, z = _poses(design, pose, base_pose)
     batch = p.shape[:-1]
     f, i = _margins(design, p, z)
+    inside = f[:, _WM_MARGIN] >= -LIMIT_TOLERANCE
+    if not batch:  # one pose: views of the rows (0-d arrays for the scalars)
+        f, i = f[0], i[0]
+        return _new(
+            WorkspaceReport,
+            b=f[_WM_B : _WM_B + 6],
+            stroke_margin=f[_WM_STROKE : _WM_STROKE + 6],
+            u_joint_margin=f[_WM_U : _WM_U + 6],
+            spherical_joint_margin=f[_WM_S : _WM_S + 6],
+            condition_number=f[_WM_COND, ...],
+            leg_clearance=f[_WM_CLEAR : _WM_CLEAR + 6],
+            clearance_partner=i[0:6],
+            normalized=f[_WM_NORM : _WM_NORM + 6 * len(LIMITS)].reshape(len(LIMITS), 6),
+            margin=f[_WM_MARGIN, ...],
+            limiting=i[6, ...],
+            limiting_leg=i[7, ...],
+            inside=inside[0, ...],
+        )
     v6 = batch + (6,)
-    m = f[:, _WM_MARGIN]
     return _new(
         WorkspaceReport,
         b=f[:, _WM_B : _WM_B + 6].reshape(v6),
@@ -135,10 +152,10 @@ def workspace_margins(design: HexapodDesign, pose: object, base_pose: object | N
         leg_clearance=f[:, _WM_CLEAR : _WM_CLEAR + 6].reshape(v6),
         clearance_partner=i[:, 0:6].reshape(v6),
         normalized=f[:, _WM_NORM : _WM_NORM + 6 * len(LIMITS)].reshape(batch + (len(LIMITS), 6)),
-        margin=m.reshape(batch),
+        margin=f[:, _WM_MARGIN].reshape(batch),
         limiting=i[:, 6].reshape(batch),
         limiting_leg=i[:, 7].reshape(batch),
-        inside=(m >= -LIMIT_TOLERANCE).reshape(batch),
+        inside=inside.reshape(batch),
     )
 
 
@@ -346,13 +363,22 @@ def check_leg_lengths(design: HexapodDesign, b: object) -> np.ndarray:
     raise :class:`WorkspaceError` if outside."""
     require_design(design)
     b = as_array(b, "b", (6,))
+    check_leg_lengths_checked(design, b)
+    return b
+
+
+def check_leg_lengths_checked(design: HexapodDesign, b: np.ndarray) -> None:
+    """:func:`check_leg_lengths` of checked leg lengths ``b (..., 6)``: the public functions' single validation
+    passes them on."""
     lo, hi, _, _ = limit_bounds(design)
+    if b.size <= 6:  # one pose: Python floats (two reductions cost more than the six comparisons)
+        if all(lo <= x <= hi for x in b.ravel().tolist()):
+            return
     bad = (b < lo) | (b > hi)
     if np.any(bad):
         pos = tuple(int(i) for i in np.argwhere(bad)[0])
         batch = pos[:-1] if len(pos) > 1 else None
         raise WorkspaceError(pos[-1], "stroke", float(b[pos]), design.leg_length_min, design.leg_length_max, batch, "m")
-    return b
 
 
 @dataclass(frozen=True)
