@@ -31,13 +31,17 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
+from ._checks import LIMIT_TOLERANCE
 from .design import HexapodDesign
 from .errors import InputError, InputTypeError, SingularityError
-from .loop_kernel import platform_forces_batch, platform_terms, platform_terms_batch, project
+from .kinematics import design_constants, refuse_zero_length
+from .loop_kernel import _lu_factor6, _lu_solve6, platform_forces_batch, platform_terms, platform_terms_batch, project
 from .model import HexapodModel, _batch
 from .singularity import PARALLEL_SINGULAR_COND
-from .workspace import require_in_workspace_checked
+from .tree_kernel import _views, tree_state_poses
+from .workspace import _WM_MARGIN, _WM_SIZE, FAST_MARGIN_GUARD, _margins_batch, check_pose, require_in_workspace_checked
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
@@ -130,6 +134,8 @@ def _state(
         raise InputError("base motion given to a fixed-base model: build it with moving_base=True")
     z = _batch(base_pose, "base_pose", n) if base_pose is not None else _zeros(n)
     Vb = _batch(base_twist, "base_twist", n) if base_twist is not None else _zeros(n)
+    if n == 1:
+        return _state_1(hm, p, V, z if base_pose is not None else None, Vb, check_workspace)
     if check_workspace:
         require_in_workspace_checked(hm.design, p, z if base_pose is not None else None)
     zero = _zeros(n)
@@ -137,17 +143,82 @@ def _state(
     return _States(q, v, c, S_P, S_B, J_p)
 
 
+def _state_1(
+    hm: HexapodModel, p: np.ndarray, V: np.ndarray, z: np.ndarray | None, Vb: np.ndarray, check_workspace: bool
+) -> _States:
+    """:func:`_state` of one checked sample ``(1, 6)``: the workspace margin and the tree state in one compiled call
+    (:func:`_single_tree`) into the model's single-call buffer; ``J_p`` and the tree state are views of it, valid
+    until the next single call on this model (the callers copy what they return)."""
+    ss = hm.__dict__.get("_single_call_state")
+    if ss is None:
+        ss = hm._single_call_state = hm.sample_state()
+    c = _contiguous
+    zz = _ZERO_1 if z is None else z
+    m = _single_tree(c(p[0]), c(V[0]), c(zz[0]), c(Vb[0]), z is not None, check_workspace,
+                     design_constants(hm.design), hm._cf, hm._ci, ss.ws)  # fmt: skip
+    if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # near or beyond a limit, or a leg of zero length
+        if check_workspace:
+            check_pose(hm.design, p, z)  # decides and names the limit (as require_in_workspace)
+        b = ss.legs[:, 0]
+        if not b.min() > 0.0:
+            refuse_zero_length(b[None])  # its direction is undefined: the kernel's rows are NaN
+    return _States(ss.q[None], ss.v[None], ss.a[None], ss.S_P[None], ss.S_B[None], ss.J_p[None])
+
+
+def _contiguous(x: np.ndarray) -> np.ndarray:
+    return x if x.flags.c_contiguous else np.ascontiguousarray(x)
+
+
+@njit(cache=True)
+def _single_tree(pose, twist, base_pose, base_twist, has_base, check, dc, cf, ci, ws) -> float:
+    """One sample's smallest workspace margin (``check``; :func:`~hexapod_pin.workspace._margins_batch`, the values
+    of :func:`~hexapod_pin.workspace.workspace_margins`) and its tree state with zero accelerations into ``ws``
+    (:func:`~hexapod_pin.tree_kernel.tree_state_poses`). Returns the margin (``inf`` unchecked), NaN when a leg
+    has zero length."""
+    margin = np.inf
+    if check:
+        f, ints = np.empty((1, _WM_SIZE)), np.empty((1, 8), dtype=np.int64)
+        z = base_pose.reshape((1, 6)) if has_base else np.empty((0, 6))
+        margin = np.nan if _margins_batch(pose.reshape((1, 6)), z, dc, f, ints) else f[0, _WM_MARGIN]
+    zero = np.zeros(6)
+    tree_state_poses(pose, twist, zero, base_pose, base_twist, zero, cf, ci, ws)
+    _, _, _, _, _, _, _, legs = _views(ws, ci[41], ci[42])
+    for i in range(6):
+        if not legs[i, 0] > 0.0:
+            margin = np.nan
+    return margin
+
+
+@njit(cache=True)
+def _terms_forces_1(ws, ci, M_t, h_t, g_t, gravity, A, A_B, pitch, out) -> None:
+    """:func:`_result`'s compiled calls for one sample of the single-call buffer ``ws``, into ``out (133,)``: ``M,
+    M_B`` (36 each), a copy of ``J_p`` (36), ``G, g, F`` and the servo moments ``pitch F`` (6 each), the 1-norm
+    condition number of ``J_p^T``. ``gravity (6,)``: the model's (``up = -gravity[:3]``, see
+    :func:`~hexapod_pin.loop_kernel.platform_terms`)."""
+    _, _, _, S_P, S_B, J_p, _, _ = _views(ws, ci[41], ci[42])
+    M, M_B, J = out[0:36].reshape((6, 6)), out[36:72].reshape((6, 6)), out[72:108].reshape((6, 6))
+    G, g, F = out[108:114], out[114:120], out[120:126]
+    up = np.empty(3)
+    for i in range(3):
+        up[i] = -gravity[i]
+    platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g)
+    J[:, :] = J_p
+    cond = out[132:133]
+    M3, MB3, J3 = M.reshape((1, 6, 6)), M_B.reshape((1, 6, 6)), J.reshape((1, 6, 6))
+    G2, g2, F2 = G.reshape((1, 6)), g.reshape((1, 6)), F.reshape((1, 6))
+    platform_forces_batch(M3, MB3, G2, g2, A.reshape((1, 6)), A_B.reshape((1, 6)), J3, F2, cond)
+    for i in range(6):
+        out[126 + i] = pitch * F[i]
+
+
 def _zeros(n: int) -> np.ndarray:
-    """Zeros ``(n, 6)``, read-only (shared for single samples)."""
+    """Zeros ``(n, 6)`` (shared for single samples: never written)."""
     if n == 1:
         return _ZERO_1
-    z = np.zeros((n, 6))
-    z.setflags(write=False)
-    return z
+    return np.zeros((n, 6))
 
 
-_ZERO_1 = np.zeros((1, 6))
-_ZERO_1.setflags(write=False)
+_ZERO_1 = np.zeros((1, 6))  # never written: the compiled calls only read it
 
 
 def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
@@ -183,25 +254,30 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
 
 
 def _result_1(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
-    """:func:`_result` of one sample: the same calls, without the batch's loops and chunks."""
+    """:func:`_result` of one sample of the single-call buffer (:func:`_state_1`): the same calls (``crba``,
+    ``rnea``, the compiled projections and forces), without the batch's loops and chunks."""
     m, d = hm.model, hm.data
     q = st.q[0]
-    M, M_B = np.empty((1, 6, 6)), np.empty((1, 6, 6))
-    G, g = np.empty((1, 6)), np.empty((1, 6))
-    up, shortcut = _gravity_shortcut(hm)
-    M_t = pin.crba(m, d, q, hm.crba_convention)[None]
-    h_t = pin.rnea(m, d, q, st.v[0], st.c[0])[None]
-    g_t = _NO_GRAVITY if shortcut else pin.computeGeneralizedGravity(m, d, q)[None]
-    platform_terms_batch(st.S_P, st.S_B, M_t, h_t, g_t, up, hm._ci, M, M_B, G, g)
-    F, cond = np.empty((1, 6)), np.empty(1)
-    J_p = st.J_p
-    platform_forces_batch(M, M_B, G, g, _ZERO_1 if A is None else A, _ZERO_1 if Ab is None else Ab, J_p, F, cond)
-    if not 6.0 * cond[0] < PARALLEL_SINGULAR_COND:
-        _check_singular(cond, J_p)
-    return _new(DynamicsResult, F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
+    gravity = m.gravity.vector  # read now (see _gravity_shortcut)
+    M_t = pin.crba(m, d, q, hm.crba_convention)
+    h_t = pin.rnea(m, d, q, st.v[0], st.c[0])
+    if hm.moving_base and not (gravity[3] or gravity[4] or gravity[5]):
+        g_t = _NO_GRAVITY_1  # a moving base needs no gravity call (platform_terms)
+    else:
+        g_t = pin.computeGeneralizedGravity(m, d, q)
+    out = np.empty(133)
+    c = _contiguous
+    _terms_forces_1(hm._single_call_state.ws, hm._ci, M_t, h_t, g_t, gravity, _ZERO_6 if A is None else c(A[0]),
+                    _ZERO_6 if Ab is None else c(Ab[0]), hm.design.pitch, out)  # fmt: skip
+    mats, vecs = out[:108].reshape(3, 1, 6, 6), out[108:132].reshape(4, 1, 6)
+    if not 6.0 * out[132] < PARALLEL_SINGULAR_COND:
+        _check_singular(out[132:133], mats[2])
+    return _new(DynamicsResult, F=vecs[2], servo_moments=vecs[3], M=mats[0], M_B=mats[1], G=vecs[0], g=vecs[1],
+                J_p=mats[2])  # fmt: skip
 
 
-_NO_GRAVITY = np.zeros((1, 0))
+_NO_GRAVITY_1 = np.zeros(0)
+_ZERO_6 = np.zeros(6)  # never written
 
 
 def _new(cls: type, **fields: object) -> object:
@@ -259,9 +335,12 @@ def mass_matrix(
 ) -> np.ndarray:
     """The platform mass matrix ``M(q, z)``, ``(N, 6, 6)``."""
     hm = _as_model(model)
-    st = _state(hm, pose, np.zeros(6), base_pose, None, check_workspace)
+    st = _state(hm, pose, _ZERO_6, base_pose, None, check_workspace)
     m, d = hm.model, hm.data
-    M_t = np.array([pin.crba(m, d, q, hm.crba_convention) for q in st.q]).reshape(-1, hm.nv, hm.nv)
+    if st.q.shape[0] == 1:
+        M_t = pin.crba(m, d, st.q[0], hm.crba_convention)[None]
+    else:
+        M_t = np.array([pin.crba(m, d, q, hm.crba_convention) for q in st.q]).reshape(-1, hm.nv, hm.nv)
     return np.swapaxes(st.S_P, -1, -2) @ M_t @ st.S_P
 
 
@@ -325,11 +404,41 @@ def forward_dynamics(
     res = platform_dynamics(hm, pose, twist, base_pose, base_twist, check_workspace=check_workspace)
     n = res.M.shape[0]
     tau = _batch(servo_moments, "servo_moments", n)
-    rhs = np.einsum("nji,nj->ni", res.J_p, tau / hm.design.pitch) - res.G - res.g
     Ab = _base_acceleration(hm, base_acceleration, n)
+    out = np.empty((n, 6))
+    c = _contiguous
+    if _accelerations(res.M, res.M_B, res.G, res.g, res.J_p, c(tau), hm.design.pitch,
+                      _ZERO_1 if Ab is None else c(Ab), Ab is not None, out):  # fmt: skip
+        return out
+    rhs = np.einsum("nji,nj->ni", res.J_p, tau / hm.design.pitch) - res.G - res.g  # a singular M: numpy says so
     if Ab is not None:
         rhs = rhs - np.einsum("nij,nj->ni", res.M_B, Ab)
     return np.linalg.solve(res.M, rhs[..., None])[..., 0]
+
+
+@njit(cache=True)
+def _accelerations(M, M_B, G, g, J_p, tau, pitch, A_B, moving, out) -> bool:
+    """``out (N, 6) = M^-1 (J_p^T tau / pitch - G - g - M_B A_B)`` per sample (``A_B`` only when ``moving``), by
+    a pivoted LU; ``False`` if an ``M`` is exactly singular (then ``out`` is incomplete)."""
+    LU, rhs, piv = np.empty((6, 6)), np.empty(6), np.empty(6, dtype=np.int64)
+    for k in range(M.shape[0]):
+        for i in range(6):
+            acc = 0.0
+            for j in range(6):
+                acc += J_p[k, j, i] * (tau[k, j] / pitch)
+            acc = acc - G[k, i] - g[k, i]
+            if moving:
+                mb = 0.0
+                for j in range(6):
+                    mb += M_B[k, i, j] * A_B[k, j]
+                acc -= mb
+            rhs[i] = acc
+            for j in range(6):
+                LU[i, j] = M[k, i, j]
+        if not _lu_factor6(LU, piv):
+            return False
+        _lu_solve6(LU, piv, rhs, out[k])
+    return True
 
 
 class SampleDynamics:

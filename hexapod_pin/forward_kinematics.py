@@ -31,7 +31,7 @@ from .loop_kernel import _lu_factor6, _lu_solve6
 from .rotations import CARDAN_SINGULAR_COS, cardan_angles, rotation_matrix
 from .singularity import PARALLEL_SINGULAR_COND
 from .tree_kernel import cardan_from_rotation, rotation_from_cardan
-from .workspace import check_leg_lengths_checked, require_in_workspace_checked
+from .workspace import check_leg_lengths_checked, condition_number6, require_in_workspace_checked
 
 #: Default residual tolerance on the leg lengths [m]; about 1e4 ulp of a 1 m leg, far below any sensor.
 FK_TOLERANCE = 1e-12
@@ -285,7 +285,7 @@ def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, ma
     a solution (``_NOT_CONVERGED``, ``at`` the crossing; a singular iterate after the crossing counts as this too).
     """
     bl, J, Js, LU = np.empty(6), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
-    r, step, piv = np.empty(6), np.empty(6), np.empty(6, dtype=np.int64)
+    r, step, piv, W = np.empty(6), np.empty(6), np.empty(6, dtype=np.int64), np.empty((6, 6))
     anchors, inv_L = dc[0:18].reshape((6, 3)), dc[DC_INV_L]
     t = pose[:, :3]
     outcome = 0
@@ -326,7 +326,7 @@ def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, ma
             elif not allow_mode_change and crossed < 0 and sign != sign0:
                 crossed = it  # go on: a solution there is another mode's, no solution a convergence failure
             if it == 0:  # the guess, every sample
-                c = np.linalg.cond(Js)
+                c = condition_number6(Js, W)
                 if not c < singular_cond:
                     status[k], at[k], cond[k] = _SINGULAR, it, c
                     break
@@ -336,7 +336,7 @@ def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, ma
             if it == max_iter:
                 break
             if it > 0:  # every iterate about to take a step (the guess was checked above)
-                c = np.linalg.cond(Js)
+                c = condition_number6(Js, W)
                 if not c < singular_cond:
                     status[k], at[k], cond[k] = _SINGULAR, it, c
                     break
