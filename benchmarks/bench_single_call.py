@@ -51,14 +51,29 @@ TARGETS = {
 TARGET_FIRST_RUN_S = 10.0
 
 
-def calls(design: HexapodDesign, hm: HexapodModel, seed: int = 12) -> dict:
-    """The timed calls on one sample near the home pose (seeded), the Pinocchio references first."""
+def calls(design: HexapodDesign, hm: HexapodModel, seed: int = 12, package: str | None = None) -> dict:
+    """The timed calls on one sample near the home pose (seeded), the Pinocchio references first; with
+    ``package``, the public functions of that copy of the package (``--baseline``) instead of this one's."""
+    if package is not None:
+        import importlib
+
+        dyn = importlib.import_module(f"{package}.dynamics")
+        fkm = importlib.import_module(f"{package}.forward_kinematics")
+        kin = importlib.import_module(f"{package}.kinematics")
+        wsm = importlib.import_module(f"{package}.workspace")
+        f = {"inverse_dynamics": dyn.inverse_dynamics, "forward_dynamics": dyn.forward_dynamics,
+             "mass_matrix": dyn.mass_matrix, "inverse_kinematics": kin.inverse_kinematics,
+             "forward_kinematics": fkm.forward_kinematics, "check_pose": wsm.check_pose}  # fmt: skip
+    else:
+        f = {"inverse_dynamics": inverse_dynamics, "forward_dynamics": forward_dynamics, "mass_matrix": mass_matrix,
+             "inverse_kinematics": inverse_kinematics, "forward_kinematics": forward_kinematics,
+             "check_pose": check_pose}  # fmt: skip
     rng = np.random.default_rng(seed)
     pose = design.home_pose + rng.uniform(-1, 1, 6) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05]
     twist = rng.uniform(-1, 1, 6) * [0.1, 0.1, 0.1, 0.3, 0.3, 0.3]
     acc = rng.uniform(-1, 1, 6) * [2.0, 2.0, 2.0, 5.0, 5.0, 5.0]
     moments = rng.uniform(-1, 1, 6) * 0.5
-    b = inverse_kinematics(design, pose).b
+    b = f["inverse_kinematics"](design, pose).b
     # A nearby guess: the previous sample of a 1 kHz trajectory moving at 0.1 m/s and 0.3 rad/s.
     guess = pose - 1e-3 * twist
     st = hm.tree_state(pose, twist, acc)
@@ -67,12 +82,12 @@ def calls(design: HexapodDesign, hm: HexapodModel, seed: int = 12) -> dict:
     return {
         "rnea": lambda: pin.rnea(m, d, q, v, a),
         "crba": lambda: pin.crba(m, d, q, conv),
-        "inverse_dynamics": lambda: inverse_dynamics(hm, pose, twist, acc),
-        "forward_dynamics": lambda: forward_dynamics(hm, pose, twist, moments),
-        "mass_matrix": lambda: mass_matrix(hm, pose),
-        "inverse_kinematics": lambda: inverse_kinematics(design, pose),
-        "forward_kinematics": lambda: forward_kinematics(design, b, guess),
-        "check_pose": lambda: check_pose(design, pose),
+        "inverse_dynamics": lambda: f["inverse_dynamics"](hm, pose, twist, acc),
+        "forward_dynamics": lambda: f["forward_dynamics"](hm, pose, twist, moments),
+        "mass_matrix": lambda: f["mass_matrix"](hm, pose),
+        "inverse_kinematics": lambda: f["inverse_kinematics"](design, pose),
+        "forward_kinematics": lambda: f["forward_kinematics"](design, b, guess),
+        "check_pose": lambda: f["check_pose"](design, pose),
     }
 
 
@@ -115,12 +130,29 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--inner", type=int, default=20)
     ap.add_argument("--quick", action="store_true", help="a smoke run: 3 rounds of 2 calls, no first-run row")
     ap.add_argument("--no-first-run", action="store_true", help="skip the empty-numba-cache row")
+    ap.add_argument(
+        "--baseline",
+        type=Path,
+        help="a directory holding another copy of the package as `hexapod_pin_before` (e.g. `git archive <commit> "
+        "hexapod_pin | tar -x -C DIR && mv DIR/hexapod_pin DIR/hexapod_pin_before`): its calls are timed in the same "
+        "rounds, a 'before' column",
+    )
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
     rounds, inner = (3, 2) if args.quick else (args.rounds, args.inner)
     design = HexapodDesign.default()
     hm = HexapodModel(design)
-    t = time_rounds(calls(design, hm), rounds, inner)
+    funcs = calls(design, hm)
+    if args.baseline is not None:
+        import importlib
+
+        sys.path.insert(0, str(args.baseline))
+        old = importlib.import_module("hexapod_pin_before")
+        d0 = old.HexapodDesign.default()
+        hm0 = importlib.import_module("hexapod_pin_before.model").HexapodModel(d0)
+        old_calls = calls(d0, hm0, package=old.__name__)
+        funcs.update({f"before_{k}": v for k, v in old_calls.items() if k in TARGETS})
+    t = time_rounds(funcs, rounds, inner)
     ref = {"rnea": t["rnea"], "crba+rnea": t["crba"] + t["rnea"]}
     rows = []
     for name, (against, target) in TARGETS.items():
@@ -135,6 +167,9 @@ def main(argv: list[str] | None = None) -> dict:
             "target": target,
             "met": ratio <= target,
         })  # fmt: skip
+        if f"before_{name}" in t:
+            rows[-1]["before_us"] = 1e6 * float(np.median(t[f"before_{name}"]))
+            rows[-1]["before_ratio"] = float(np.median(t[f"before_{name}"] / ref[against]))
     us_rnea, us_crba = 1e6 * float(np.median(t["rnea"])), 1e6 * float(np.median(t["crba"]))
     lines = [
         f"One call each (checks on, default model prebuilt: {hm!r}), {rounds} rounds of {inner} calls, medians; "
@@ -143,9 +178,16 @@ def main(argv: list[str] | None = None) -> dict:
         "| call | time [us] | / rnea | / (crba + rnea) | target | status |",
         "| --- | ---: | ---: | ---: | --- | --- |",
     ]
+    if args.baseline is not None:
+        lines[2:4] = [
+            "| call | before [us] | before: ratio | after [us] | after / rnea | after / (crba + rnea) | target "
+            "| status |",
+            "| --- | ---: | ---: | ---: | ---: | ---: | --- | --- |",
+        ]
     for r in rows:
+        before = f"{r['before_us']:.1f} | {r['before_ratio']:.1f} | " if "before_us" in r else ""
         lines.append(
-            f"| `{r['call']}` | {r['us']:.1f} | {r['ratio_rnea']:.1f} | {r['ratio_crba_rnea']:.1f} "
+            f"| `{r['call']}` | {before}{r['us']:.1f} | {r['ratio_rnea']:.1f} | {r['ratio_crba_rnea']:.1f} "
             f"| <= {r['target']:g} x {r['against']} | {'met' if r['met'] else 'missed'} |"
         )
     result: dict = {"rounds": rounds, "inner": inner, "rnea_us": us_rnea, "crba_us": us_crba, "rows": rows}

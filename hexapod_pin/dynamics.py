@@ -33,7 +33,7 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
-from ._checks import LIMIT_TOLERANCE
+from ._checks import LIMIT_TOLERANCE, MAX_MAGNITUDE
 from .design import HexapodDesign
 from .errors import InputError, InputTypeError, SingularityError
 from .kinematics import design_constants, refuse_zero_length
@@ -99,6 +99,9 @@ def platform_dynamics(
 ) -> DynamicsResult:
     """``M, M_B, G, g, J_p`` at platform (and base) states; ``F`` is the force for zero accelerations."""
     hm = _as_model(model)
+    st = _fast_state(hm, pose, twist, None, base_pose, base_twist, None, check_workspace)
+    if st is not None:
+        return _result_1(hm, st, None, None)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, None, None)
 
@@ -154,7 +157,7 @@ def _state_1(
         ss = hm._single_call_state = hm.sample_state()
     c = _contiguous
     zz = _ZERO_1 if z is None else z
-    m = _single_tree(c(p[0]), c(V[0]), c(zz[0]), c(Vb[0]), z is not None, check_workspace,
+    m = _single_tree(c(p[0]), c(V[0]), _ZERO_6, c(zz[0]), c(Vb[0]), _ZERO_6, z is not None, bool(check_workspace),
                      design_constants(hm.design), hm._cf, hm._ci, ss.ws)  # fmt: skip
     if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # near or beyond a limit, or a leg of zero length
         if check_workspace:
@@ -162,7 +165,8 @@ def _state_1(
         b = ss.legs[:, 0]
         if not b.min() > 0.0:
             refuse_zero_length(b[None])  # its direction is undefined: the kernel's rows are NaN
-    return _States(ss.q[None], ss.v[None], ss.a[None], ss.S_P[None], ss.S_B[None], ss.J_p[None])
+    return _new(_States, q=ss.q[None], v=ss.v[None], c=ss.a[None], S_P=ss.S_P[None], S_B=ss.S_B[None],
+                J_p=ss.J_p[None])  # fmt: skip
 
 
 def _contiguous(x: np.ndarray) -> np.ndarray:
@@ -170,11 +174,14 @@ def _contiguous(x: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def _single_tree(pose, twist, base_pose, base_twist, has_base, check, dc, cf, ci, ws) -> float:
-    """One sample's smallest workspace margin (``check``; :func:`~hexapod_pin.workspace._margins_batch`, the values
-    of :func:`~hexapod_pin.workspace.workspace_margins`) and its tree state with zero accelerations into ``ws``
+def _single_tree(pose, twist, acc, base_pose, base_twist, base_acc, has_base, check, dc, cf, ci, ws) -> float:
+    """One sample's values checked (every one finite and within ``MAX_MAGNITUDE``, else ``-inf`` is returned at
+    once), its smallest workspace margin (``check``; :func:`~hexapod_pin.workspace._margins_batch`, the values of
+    :func:`~hexapod_pin.workspace.workspace_margins`) and its tree state with zero accelerations into ``ws``
     (:func:`~hexapod_pin.tree_kernel.tree_state_poses`). Returns the margin (``inf`` unchecked), NaN when a leg
     has zero length."""
+    if _bad6(pose) or _bad6(twist) or _bad6(acc) or _bad6(base_pose) or _bad6(base_twist) or _bad6(base_acc):
+        return -np.inf
     margin = np.inf
     if check:
         f, ints = np.empty((1, _WM_SIZE)), np.empty((1, 8), dtype=np.int64)
@@ -187,6 +194,69 @@ def _single_tree(pose, twist, base_pose, base_twist, has_base, check, dc, cf, ci
         if not legs[i, 0] > 0.0:
             margin = np.nan
     return margin
+
+
+@njit(cache=True)
+def _bad6(x) -> bool:
+    """Whether a value of ``x (6,)`` is NaN, infinite or beyond ``MAX_MAGNITUDE``."""
+    for i in range(6):
+        if not abs(x[i]) <= MAX_MAGNITUDE:
+            return True
+    return False
+
+
+def _fast_state(
+    hm: HexapodModel,
+    pose: object,
+    twist: object,
+    acc: object | None,
+    base_pose: object | None,
+    base_twist: object | None,
+    base_acc: object | None,
+    check_workspace: bool,
+) -> _States | None:
+    """The single-sample state when every input given is a contiguous ``float64`` array ``(6,)`` or ``(1, 6)`` and
+    the model takes the base motion given: one compiled call checks the values, the workspace and builds the tree
+    state (:func:`_single_tree`). ``None`` for anything else, or for a bad value: the caller's checks, in their
+    order, then name the problem."""
+    if pose is None or twist is None:
+        return None
+    for x in (pose, twist, acc, base_pose, base_twist, base_acc):
+        if x is not None and not (
+            type(x) is np.ndarray
+            and x.dtype == _F64
+            and x.size == 6
+            and x.ndim <= 2
+            and x.shape[-1] == 6
+            and x.flags.c_contiguous
+        ):
+            return None
+    moving = base_pose is not None
+    if not hm.moving_base and (moving or base_twist is not None or base_acc is not None):
+        return None
+    ss = hm.__dict__.get("_single_call_state")
+    if ss is None:
+        ss = hm._single_call_state = hm.sample_state()
+    z6 = _ZERO_6
+    m = _single_tree(
+        pose.reshape(6), twist.reshape(6), z6 if acc is None else acc.reshape(6),
+        z6 if base_pose is None else base_pose.reshape(6), z6 if base_twist is None else base_twist.reshape(6),
+        z6 if base_acc is None else base_acc.reshape(6), moving, bool(check_workspace), design_constants(hm.design),
+        hm._cf, hm._ci, ss.ws,
+    )  # fmt: skip
+    if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # a bad value, near or beyond a limit, or a zero-length leg
+        if m == -np.inf:
+            return None
+        if check_workspace:
+            check_pose(hm.design, pose.reshape(1, 6), None if base_pose is None else base_pose.reshape(1, 6))
+        b = ss.legs[:, 0]
+        if not b.min() > 0.0:
+            refuse_zero_length(b[None])
+    return _new(_States, q=ss.q[None], v=ss.v[None], c=ss.a[None], S_P=ss.S_P[None], S_B=ss.S_B[None],
+                J_p=ss.J_p[None])  # fmt: skip
+
+
+_F64 = np.dtype(np.float64)
 
 
 @njit(cache=True)
@@ -225,7 +295,7 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
     m, d = hm.model, hm.data
     n, nv = st.q.shape[0], hm.nv
     if n == 1:
-        return _result_1(hm, st, A, Ab)
+        return _result_1(hm, st, None if A is None else A.reshape(6), None if Ab is None else Ab.reshape(6))
     M, M_B = np.empty((n, 6, 6)), np.empty((n, 6, 6))
     G, g = np.empty((n, 6)), np.empty((n, 6))
     chunk = max(1, min(n, _CHUNK))  # the tree terms of a chunk of samples, then one compiled projection per chunk
@@ -254,8 +324,9 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
 
 
 def _result_1(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
-    """:func:`_result` of one sample of the single-call buffer (:func:`_state_1`): the same calls (``crba``,
-    ``rnea``, the compiled projections and forces), without the batch's loops and chunks."""
+    """:func:`_result` of one sample of the single-call buffer (:func:`_state_1`, :func:`_fast_state`; ``A``,
+    ``Ab``: ``(6,)`` or ``None``): the same calls (``crba``, ``rnea``, the compiled projections and forces),
+    without the batch's loops and chunks."""
     m, d = hm.model, hm.data
     q = st.q[0]
     gravity = m.gravity.vector  # read now (see _gravity_shortcut)
@@ -267,8 +338,8 @@ def _result_1(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarra
         g_t = pin.computeGeneralizedGravity(m, d, q)
     out = np.empty(133)
     c = _contiguous
-    _terms_forces_1(hm._single_call_state.ws, hm._ci, M_t, h_t, g_t, gravity, _ZERO_6 if A is None else c(A[0]),
-                    _ZERO_6 if Ab is None else c(Ab[0]), hm.design.pitch, out)  # fmt: skip
+    _terms_forces_1(hm._single_call_state.ws, hm._ci, M_t, h_t, g_t, gravity, _ZERO_6 if A is None else c(A),
+                    _ZERO_6 if Ab is None else c(Ab), hm.design.pitch, out)  # fmt: skip
     mats, vecs = out[:108].reshape(3, 1, 6, 6), out[108:132].reshape(4, 1, 6)
     if not 6.0 * out[132] < PARALLEL_SINGULAR_COND:
         _check_singular(out[132:133], mats[2])
@@ -335,7 +406,9 @@ def mass_matrix(
 ) -> np.ndarray:
     """The platform mass matrix ``M(q, z)``, ``(N, 6, 6)``."""
     hm = _as_model(model)
-    st = _state(hm, pose, _ZERO_6, base_pose, None, check_workspace)
+    st = _fast_state(hm, pose, _ZERO_6, None, base_pose, None, None, check_workspace)
+    if st is None:
+        st = _state(hm, pose, _ZERO_6, base_pose, None, check_workspace)
     m, d = hm.model, hm.data
     if st.q.shape[0] == 1:
         M_t = pin.crba(m, d, st.q[0], hm.crba_convention)[None]
@@ -369,6 +442,10 @@ def inverse_dynamics(
         InputError, WorkspaceError, SingularityError.
     """
     hm = _as_model(model)
+    st = _fast_state(hm, pose, twist, acceleration, base_pose, base_twist, base_acceleration, check_workspace)
+    if st is not None:
+        Ab = None if base_acceleration is None else base_acceleration.reshape(6)  # type: ignore[union-attr]
+        return _result_1(hm, st, acceleration.reshape(6), Ab)  # type: ignore[union-attr]
     p = _batch(pose, "pose")
     n = p.shape[0]
     A = _batch(acceleration, "acceleration", n)
