@@ -38,7 +38,7 @@ from .design import HexapodDesign
 from .errors import InputError, InputTypeError, SingularityError
 from .kinematics import design_constants, refuse_zero_length
 from .loop_kernel import _lu_factor6, _lu_solve6, platform_forces_batch, platform_terms, platform_terms_batch, project
-from .model import HexapodModel, _batch
+from .model import HexapodModel, SampleState, _batch
 from .singularity import PARALLEL_SINGULAR_COND
 from .tree_kernel import _views, tree_state_poses
 from .workspace import _WM_MARGIN, _WM_SIZE, FAST_MARGIN_GUARD, _margins_batch, check_pose, require_in_workspace_checked
@@ -99,9 +99,9 @@ def platform_dynamics(
 ) -> DynamicsResult:
     """``M, M_B, G, g, J_p`` at platform (and base) states; ``F`` is the force for zero accelerations."""
     hm = _as_model(model)
-    st = _fast_state(hm, pose, twist, None, base_pose, base_twist, None, check_workspace)
-    if st is not None:
-        return _result_1(hm, st, None, None)
+    ss = _fast_state(hm, pose, twist, None, base_pose, base_twist, None, check_workspace)
+    if ss is not None:
+        return _result_1(hm, ss, None, None)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, None, None)
 
@@ -214,11 +214,12 @@ def _fast_state(
     base_twist: object | None,
     base_acc: object | None,
     check_workspace: bool,
-) -> _States | None:
-    """The single-sample state when every input given is a contiguous ``float64`` array ``(6,)`` or ``(1, 6)`` and
-    the model takes the base motion given: one compiled call checks the values, the workspace and builds the tree
-    state (:func:`_single_tree`). ``None`` for anything else, or for a bad value: the caller's checks, in their
-    order, then name the problem."""
+) -> SampleState | None:
+    """The single-sample state (the model's single-call buffer) when every input given is a contiguous ``float64``
+    array ``(6,)`` or ``(1, 6)`` and the model takes the base motion given: one compiled call checks the values,
+    the workspace and builds the tree state (:func:`_single_tree`). ``None`` for anything else, or for a bad value:
+    the caller's checks, in their order, then name the problem. ``acc`` and ``base_acc`` are only checked (the
+    tree state has zero accelerations)."""
     if pose is None or twist is None:
         return None
     for x in (pose, twist, acc, base_pose, base_twist, base_acc):
@@ -252,8 +253,7 @@ def _fast_state(
         b = ss.legs[:, 0]
         if not b.min() > 0.0:
             refuse_zero_length(b[None])
-    return _new(_States, q=ss.q[None], v=ss.v[None], c=ss.a[None], S_P=ss.S_P[None], S_B=ss.S_B[None],
-                J_p=ss.J_p[None])  # fmt: skip
+    return ss
 
 
 _F64 = np.dtype(np.float64)
@@ -295,7 +295,8 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
     m, d = hm.model, hm.data
     n, nv = st.q.shape[0], hm.nv
     if n == 1:
-        return _result_1(hm, st, None if A is None else A.reshape(6), None if Ab is None else Ab.reshape(6))
+        ss = hm._single_call_state  # _state_1 filled it
+        return _result_1(hm, ss, None if A is None else A.reshape(6), None if Ab is None else Ab.reshape(6))
     M, M_B = np.empty((n, 6, 6)), np.empty((n, 6, 6))
     G, g = np.empty((n, 6)), np.empty((n, 6))
     chunk = max(1, min(n, _CHUNK))  # the tree terms of a chunk of samples, then one compiled projection per chunk
@@ -323,22 +324,22 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
     return DynamicsResult(F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
 
 
-def _result_1(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
-    """:func:`_result` of one sample of the single-call buffer (:func:`_state_1`, :func:`_fast_state`; ``A``,
-    ``Ab``: ``(6,)`` or ``None``): the same calls (``crba``, ``rnea``, the compiled projections and forces),
+def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
+    """:func:`_result` of one sample in the single-call buffer ``ss`` (:func:`_state_1`, :func:`_fast_state`;
+    ``A``, ``Ab``: ``(6,)`` or ``None``): the same calls (``crba``, ``rnea``, the compiled projections and forces),
     without the batch's loops and chunks."""
     m, d = hm.model, hm.data
-    q = st.q[0]
+    q = ss.q
     gravity = m.gravity.vector  # read now (see _gravity_shortcut)
     M_t = pin.crba(m, d, q, hm.crba_convention)
-    h_t = pin.rnea(m, d, q, st.v[0], st.c[0])
+    h_t = pin.rnea(m, d, q, ss.v, ss.a)
     if hm.moving_base and not (gravity[3] or gravity[4] or gravity[5]):
         g_t = _NO_GRAVITY_1  # a moving base needs no gravity call (platform_terms)
     else:
         g_t = pin.computeGeneralizedGravity(m, d, q)
     out = np.empty(133)
     c = _contiguous
-    _terms_forces_1(hm._single_call_state.ws, hm._ci, M_t, h_t, g_t, gravity, _ZERO_6 if A is None else c(A),
+    _terms_forces_1(ss.ws, hm._ci, M_t, h_t, g_t, gravity, _ZERO_6 if A is None else c(A),
                     _ZERO_6 if Ab is None else c(Ab), hm.design.pitch, out)  # fmt: skip
     mats, vecs = out[:108].reshape(3, 1, 6, 6), out[108:132].reshape(4, 1, 6)
     if not 6.0 * out[132] < PARALLEL_SINGULAR_COND:
@@ -406,10 +407,12 @@ def mass_matrix(
 ) -> np.ndarray:
     """The platform mass matrix ``M(q, z)``, ``(N, 6, 6)``."""
     hm = _as_model(model)
-    st = _fast_state(hm, pose, _ZERO_6, None, base_pose, None, None, check_workspace)
-    if st is None:
-        st = _state(hm, pose, _ZERO_6, base_pose, None, check_workspace)
+    ss = _fast_state(hm, pose, _ZERO_6, None, base_pose, None, None, check_workspace)
     m, d = hm.model, hm.data
+    if ss is not None:
+        S_P = ss.S_P[None]
+        return np.swapaxes(S_P, -1, -2) @ pin.crba(m, d, ss.q, hm.crba_convention)[None] @ S_P
+    st = _state(hm, pose, _ZERO_6, base_pose, None, check_workspace)
     if st.q.shape[0] == 1:
         M_t = pin.crba(m, d, st.q[0], hm.crba_convention)[None]
     else:
@@ -442,10 +445,10 @@ def inverse_dynamics(
         InputError, WorkspaceError, SingularityError.
     """
     hm = _as_model(model)
-    st = _fast_state(hm, pose, twist, acceleration, base_pose, base_twist, base_acceleration, check_workspace)
-    if st is not None:
+    ss = _fast_state(hm, pose, twist, acceleration, base_pose, base_twist, base_acceleration, check_workspace)
+    if ss is not None:
         Ab = None if base_acceleration is None else base_acceleration.reshape(6)  # type: ignore[union-attr]
-        return _result_1(hm, st, acceleration.reshape(6), Ab)  # type: ignore[union-attr]
+        return _result_1(hm, ss, acceleration.reshape(6), Ab)  # type: ignore[union-attr]
     p = _batch(pose, "pose")
     n = p.shape[0]
     A = _batch(acceleration, "acceleration", n)
@@ -478,6 +481,15 @@ def forward_dynamics(
     ``A = M^-1 (J_p^T F - M_B A_B - G - g)`` with ``F = servo_moments / P``.
     """
     hm = _as_model(model)
+    ss = _fast_state(hm, pose, twist, servo_moments, base_pose, base_twist, base_acceleration, check_workspace)
+    if ss is not None:  # one sample, every value checked (the moments and the base acceleration too)
+        res = _result_1(hm, ss, None, None)
+        out = np.empty((1, 6))
+        moving = base_acceleration is not None
+        Ab = base_acceleration.reshape(1, 6) if moving else _ZERO_1  # type: ignore[union-attr]
+        tau = servo_moments.reshape(1, 6)  # type: ignore[union-attr]
+        if _accelerations(res.M, res.M_B, res.G, res.g, res.J_p, tau, hm.design.pitch, Ab, moving, out):
+            return out
     res = platform_dynamics(hm, pose, twist, base_pose, base_twist, check_workspace=check_workspace)
     n = res.M.shape[0]
     tau = _batch(servo_moments, "servo_moments", n)
