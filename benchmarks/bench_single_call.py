@@ -107,17 +107,18 @@ def time_rounds(funcs: dict, rounds: int, inner: int) -> dict[str, np.ndarray]:
     return out
 
 
-def first_run(timeout: float = 600.0) -> dict:
-    """Wall time [s] of ``python -m hexapod_pin`` with an empty numba cache, then with that cache filled."""
+def first_run(timeout: float = 600.0, package: str = "hexapod_pin", path: Path | None = None) -> dict:
+    """Wall time [s] of ``python -m hexapod_pin`` (or another copy ``package`` found in ``path``) with an empty
+    numba cache, then with that cache filled."""
     env = dict(os.environ)
     root = str(Path(__file__).resolve().parent.parent)
-    env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
+    env["PYTHONPATH"] = str(path or root) + os.pathsep + env.get("PYTHONPATH", "")
     out = {}
     with tempfile.TemporaryDirectory(prefix="numba_cache_") as cache:
         env["NUMBA_CACHE_DIR"] = cache
         for label in ("empty_cache_s", "filled_cache_s"):
             t0 = time.perf_counter()
-            proc = subprocess.run([sys.executable, "-m", "hexapod_pin"], env=env, capture_output=True, text=True,
+            proc = subprocess.run([sys.executable, "-m", package], env=env, capture_output=True, text=True,
                                   timeout=timeout, cwd=root)  # fmt: skip
             out[label] = time.perf_counter() - t0
             out[label.replace("_s", "_status")] = proc.returncode
@@ -200,6 +201,12 @@ def main(argv: list[str] | None = None) -> dict:
             f"{fr['empty_cache_status']}), then {fr['filled_cache_s']:.1f} s with that cache filled; target <= "
             f"{TARGET_FIRST_RUN_S:g} s: {'met' if fr['met'] else 'missed'}."
         )
+        if args.baseline is not None:
+            fb = result["first_run_before"] = first_run(package="hexapod_pin_before", path=args.baseline)
+            lines.append(
+                f"The baseline copy (`python -m hexapod_pin_before`), right after: {fb['empty_cache_s']:.1f} s with an "
+                f"empty cache (exit {fb['empty_cache_status']}), {fb['filled_cache_s']:.1f} s with it filled."
+            )
     met = all(r["met"] for r in rows) and result.get("first_run", {}).get("met", True)
     result["verdict"] = "met" if met else "missed"
     write_report(args.out, "single_call", result, "\n".join(lines))
