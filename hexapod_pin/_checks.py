@@ -189,3 +189,11 @@ def as_array_quick(x: object, name: str, tail: tuple[int, ...]) -> np.ndarray:
 
 
 _SMALL = 64
+
+
+def check_pose_array(pose: object, name: str = "pose") -> np.ndarray:
+    """Validate a pose array ``(..., 6)`` [m, rad]; raise :class:`~hexapod_pin.errors.InputError` if bad."""
+    return as_array_quick(pose, name, _S6)
+
+
+_S6 = (6,)

@@ -200,7 +200,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace, rest: list[str]) -> int:
-    from .studies import _main as studies_main
+    from .study_command import _main as studies_main
 
     argv = [args.study, *rest]
     if args.design:
@@ -272,6 +272,7 @@ PASSTHROUGH = {
     "frequency-response": "hexapod_pin.frequency_response",
     "envelope": "hexapod_pin.sweeps.envelope",
     "robustness": "hexapod_pin.sweeps.robustness",
+    "design-search": "hexapod_pin.sweeps.design_search",
 }
 PASSTHROUGH_HELP = {
     "identify": "identify the payload from servo moments (a simulated run, or --record FILE.npz)",
@@ -279,6 +280,7 @@ PASSTHROUGH_HELP = {
     "frequency-response": "the transmissibility per DOF, controlled and clamped",
     "envelope": "the isolation envelope: amplitude against frequency per DOF, and what binds first",
     "robustness": "Monte Carlo robustness of studies 1 and 2 to payload, anchor and noise errors",
+    "design-search": "the design search: workspace, conditioning, isolation and servo moment; the Pareto front",
 }
 
 

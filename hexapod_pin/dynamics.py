@@ -490,10 +490,11 @@ def forward_dynamics(
         tau = servo_moments.reshape(1, 6)  # type: ignore[union-attr]
         if _accelerations(res.M, res.M_B, res.G, res.g, res.J_p, tau, hm.design.pitch, Ab, moving, out):
             return out
-    res = platform_dynamics(hm, pose, twist, base_pose, base_twist, check_workspace=check_workspace)
-    n = res.M.shape[0]
-    tau = _batch(servo_moments, "servo_moments", n)
+    p = _batch(pose, "pose")
+    n = p.shape[0]
+    tau = _batch(servo_moments, "servo_moments", n)  # every input checked before the workspace
     Ab = _base_acceleration(hm, base_acceleration, n)
+    res = _result(hm, _state(hm, pose, twist, base_pose, base_twist, check_workspace, p), None, None)
     out = np.empty((n, 6))
     c = _contiguous
     if _accelerations(res.M, res.M_B, res.G, res.g, res.J_p, c(tau), hm.design.pitch,

@@ -14,9 +14,10 @@ stored as 7 complex numbers ``(d, sigma, s)`` with ``d = a - b`` and ``sigma = a
 part ``-d . e_v`` and the vector part ``e_0 d - sigma x e_v``, linear in the parameters.
 
 The tracker follows ``F(z; p(tau(t))) = 0`` from ``t = 0`` to ``t = 1`` along ``p = (1 - tau) p0 + tau p1`` with
-the gamma trick ``tau(t) = gamma t / (1 + (gamma - 1) t)`` (an arc in the complex ``tau`` plane): a Taylor
-predictor of order :data:`ORDER` in ``tau`` (its coefficients from one LU), a Newton corrector, step control from
-the first correction, and a Newton endgame at ``t = 1`` (:func:`track_paths`). All arithmetic is complex128; the
+the gamma trick ``tau(t) = gamma t / (1 + (gamma - 1) t)`` (an arc in the complex ``tau`` plane): a Pade
+predictor (per component ``[ORDER - 1 / 1]``, from the Taylor coefficients of order :data:`ORDER` in ``tau``, all
+from one LU), a Newton corrector, step control from the first correction, and a Newton endgame at ``t = 1``
+(:func:`track_paths`). All arithmetic is complex128; the
 8 x 8 systems use an LU with partial pivoting. The RK4 tracker of the cross-check is in
 :mod:`hexapod_pin.homotopy_rk4`.
 """
@@ -75,7 +76,7 @@ def _system(z, par, c, F, J) -> None:
 def _lu_solve(A, b, x) -> bool:
     """Solve ``A x = b`` (8 x 8 complex) by LU with partial pivoting; ``A`` and ``b`` are overwritten. False if
     a pivot is exactly zero."""
-    n = A.shape[0]
+    n = N
     for k in range(n):
         p, best = k, abs(A[k, k].real) + abs(A[k, k].imag)
         for i in range(k + 1, n):
@@ -139,10 +140,19 @@ def _newton_step(z, par, c, F, J, dz) -> bool:
 
 
 @njit(cache=True)
+def _recip(a) -> complex:
+    """``1 / a`` for a nonzero complex ``a``, scaled against overflow (no call to the library division)."""
+    s = abs(a.real) + abs(a.imag)
+    ar, ai = a.real / s, a.imag / s
+    r = 1.0 / (s * (ar * ar + ai * ai))
+    return complex(ar * r, -ai * r)
+
+
+@njit(cache=True)
 def _lu_factor(A, piv) -> bool:
     """LU with partial pivoting of the 8 x 8 complex ``A`` in place, pivots in ``piv``; False if singular. The
     diagonal holds the reciprocals of ``U``'s pivots (:func:`_lu_apply` multiplies: no complex division there)."""
-    n = A.shape[0]
+    n = N
     for k in range(n):
         p, best = k, abs(A[k, k].real) + abs(A[k, k].imag)
         for i in range(k + 1, n):
@@ -155,7 +165,7 @@ def _lu_factor(A, piv) -> bool:
         if p != k:
             for j in range(n):
                 A[k, j], A[p, j] = A[p, j], A[k, j]
-        inv = 1.0 / A[k, k]
+        inv = _recip(A[k, k])
         A[k, k] = inv
         for i in range(k + 1, n):
             A[i, k] *= inv
@@ -168,7 +178,7 @@ def _lu_factor(A, piv) -> bool:
 @njit(cache=True)
 def _lu_apply(A, piv, b, x) -> None:
     """``x = A^{-1} b`` from :func:`_lu_factor`'s ``A, piv``; ``b`` is overwritten."""
-    n = A.shape[0]
+    n = N
     for k in range(n):
         p = piv[k]
         if p != k:
@@ -219,7 +229,8 @@ def _taylor(Z, V, pc, dpar, LU, piv, rhs) -> None:
     parameters ``pc``), each from ``F_z Z[j] = -r_j`` with the factorised ``F_z`` (``LU, piv``); ``V (ORDER + 1, 6,
     4)`` holds the legs' ``v_j = g_j + D_c e_j + dD e_{j-1}``. ``r_j`` is the order-``j`` coefficient of ``F`` without
     the ``Z[j]`` terms (``docs/assembly_modes.md``). The convolutions ``sum_i E_i . E_{j-i}`` are shared by the six
-    legs, and the symmetric ones are summed over half their terms."""
+    legs, and the symmetric ones are summed over half their terms. The tracker runs :func:`_taylor_t`, the same
+    recursion with the legs innermost (a test holds the two equal); this one is the reference."""
     for k in range(6):
         w = _dmul(pc, k, Z[0, 0], Z[0, 1], Z[0, 2], Z[0, 3])
         for m in range(4):
@@ -268,6 +279,98 @@ def _taylor(Z, V, pc, dpar, LU, piv, rhs) -> None:
                 V[j, k, m] += Z[j, 4 + m] + w[m]
 
 
+@njit(cache=True, fastmath=_FAST)
+def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
+    """:func:`_taylor` with the legs innermost, for the compiler to vectorise over them: the parameters transposed,
+    ``P, DP (7, 6)`` (``pc.T``, ``dpar.T``), ``V (ORDER + 1, 4, 6)``, ``acc (6,)`` scratch. The same arithmetic."""
+    e0, e1, e2, e3 = Z[0, 0], Z[0, 1], Z[0, 2], Z[0, 3]
+    for k in range(6):
+        V[0, 0, k] = Z[0, 4] - (P[0, k] * e1 + P[1, k] * e2 + P[2, k] * e3)
+        V[0, 1, k] = Z[0, 5] + e0 * P[0, k] - (P[4, k] * e3 - P[5, k] * e2)
+        V[0, 2, k] = Z[0, 6] + e0 * P[1, k] - (P[5, k] * e1 - P[3, k] * e3)
+        V[0, 3, k] = Z[0, 7] + e0 * P[2, k] - (P[3, k] * e2 - P[4, k] * e1)
+    for j in range(1, ORDER + 1):
+        ee1 = 0.0j
+        lo, hi = 1, j - 1
+        while lo < hi:
+            ee1 += 2.0 * _edot(Z, lo, hi, 0)
+            lo += 1
+            hi -= 1
+        if lo == hi:
+            ee1 += _edot(Z, lo, lo, 0)
+        ee2 = 0.0j
+        lo, hi = 0, j - 1
+        while lo < hi:
+            ee2 += 2.0 * _edot(Z, lo, hi, 0)
+            lo += 1
+            hi -= 1
+        if lo == hi:
+            ee2 += _edot(Z, lo, lo, 0)
+        f0, f1, f2, f3 = Z[j - 1, 0], Z[j - 1, 1], Z[j - 1, 2], Z[j - 1, 3]
+        for k in range(6):
+            w0 = -(DP[0, k] * f1 + DP[1, k] * f2 + DP[2, k] * f3)
+            w1 = f0 * DP[0, k] - (DP[4, k] * f3 - DP[5, k] * f2)
+            w2 = f0 * DP[1, k] - (DP[5, k] * f1 - DP[3, k] * f3)
+            w3 = f0 * DP[2, k] - (DP[3, k] * f2 - DP[4, k] * f1)
+            acc[k] = 2.0 * (V[0, 0, k] * w0 + V[0, 1, k] * w1 + V[0, 2, k] * w2 + V[0, 3, k] * w3)
+            V[j, 0, k] = w0
+            V[j, 1, k] = w1
+            V[j, 2, k] = w2
+            V[j, 3, k] = w3
+        lo, hi = 1, j - 1
+        while lo < hi:
+            for k in range(6):
+                acc[k] += 2.0 * (V[lo, 0, k] * V[hi, 0, k] + V[lo, 1, k] * V[hi, 1, k] + V[lo, 2, k] * V[hi, 2, k]
+                                 + V[lo, 3, k] * V[hi, 3, k])  # fmt: skip
+            lo += 1
+            hi -= 1
+        if lo == hi:
+            for k in range(6):
+                acc[k] += (V[lo, 0, k] * V[lo, 0, k] + V[lo, 1, k] * V[lo, 1, k] + V[lo, 2, k] * V[lo, 2, k]
+                           + V[lo, 3, k] * V[lo, 3, k])  # fmt: skip
+        for k in range(6):
+            rhs[k] = P[6, k] * ee1 + DP[6, k] * ee2 - acc[k]
+        a = 0.0j
+        for i in range(1, j):
+            a += _edot(Z, i, j - i, 4)
+        rhs[6] = -a
+        rhs[7] = 0.0
+        _lu_apply(LU, piv, rhs, Z[j])
+        if j == ORDER:  # V[ORDER] is never read
+            break
+        e0, e1, e2, e3 = Z[j, 0], Z[j, 1], Z[j, 2], Z[j, 3]
+        g0, g1, g2, g3 = Z[j, 4], Z[j, 5], Z[j, 6], Z[j, 7]
+        for k in range(6):
+            V[j, 0, k] += g0 - (P[0, k] * e1 + P[1, k] * e2 + P[2, k] * e3)
+            V[j, 1, k] += g1 + e0 * P[0, k] - (P[4, k] * e3 - P[5, k] * e2)
+            V[j, 2, k] += g2 + e0 * P[1, k] - (P[5, k] * e1 - P[3, k] * e3)
+            V[j, 3, k] += g3 + e0 * P[2, k] - (P[3, k] * e2 - P[4, k] * e1)
+
+
+@njit(cache=True)
+def _pade(Z, delta, out) -> None:
+    """The predictor: per component ``i``, the ``[ORDER - 1 / 1]`` Pade approximant of the Taylor polynomial
+    ``sum_j Z[j, i] delta^j`` at ``delta``, ``sum_{j < ORDER - 1} Z_j delta^j + Z_{ORDER-1} delta^(ORDER-1) / (1 -
+    (Z_ORDER / Z_{ORDER-1}) delta)``, into ``out (8,)``. It agrees with the Taylor polynomial to order ``ORDER`` and
+    steps past a nearby pole; where ``Z_{ORDER-1, i}`` is 0 it is the Taylor polynomial. No complex division (the
+    quotient is ``Z_{ORDER-1} m / (m - conj(Z_{ORDER-1}) Z_ORDER delta)``, ``m = |Z_{ORDER-1}|^2``)."""
+    dd = 1.0 + 0.0j
+    for _ in range(ORDER - 1):
+        dd *= delta
+    for i in range(N):
+        acc = Z[ORDER - 2, i]
+        for j in range(ORDER - 3, -1, -1):
+            acc = acc * delta + Z[j, i]
+        a, b = Z[ORDER - 1, i], Z[ORDER, i]
+        m = a.real * a.real + a.imag * a.imag
+        den = m - a.conjugate() * b * delta
+        md = den.real * den.real + den.imag * den.imag
+        if md > 0.0:
+            out[i] = acc + a * dd * (m * den.conjugate() * (1.0 / md))
+        else:
+            out[i] = acc + (a + b * delta) * dd
+
+
 @njit(cache=True)
 def _correct(zp, pc, c, F, J, piv, rhs, dz, zn) -> float:
     """Newton's corrector at fixed parameters, at most three steps, in place on ``zp``. Returns the first
@@ -309,8 +412,9 @@ CORRECTOR_DONE = 1e-12
 def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_steps=1000, h_min=1e-9, target=1e-3):
     """Track ``starts (n, 8)``, solutions of ``F(z; par0) = 0``, to ``F(z; par1) = 0`` (``par (6, 7)`` complex).
 
-    Predictor: the Taylor polynomial of order :data:`ORDER` of ``z(tau)`` at the current point, its coefficients
-    from the corrector's last LU of ``F_z`` (:func:`_taylor`). Corrector: Newton (:func:`_correct`). Step control:
+    Predictor: the ``[ORDER - 1 / 1]`` Pade approximant (:func:`_pade`) of the Taylor series of order :data:`ORDER`
+    of ``z(tau)`` at the current point, its coefficients from the corrector's last LU of ``F_z``
+    (:func:`_taylor_t`). Corrector: Newton (:func:`_correct`). Step control:
     a step is accepted when the corrector converges while contracting; the next step is scaled by
     ``(target / first correction)^(1 / (ORDER + 1))`` within [0.5, 2]; a rejected step is halved. Writes the
     endpoints ``ends (n, 8)`` (Newton-polished at ``t = 1``), ``status (n,)`` (``TRACK_*``; ``TRACK_DIVERGED`` for a
@@ -323,9 +427,11 @@ def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_
     J = np.empty((N, N), dtype=np.complex128)
     piv = np.empty(N, dtype=np.int64)
     Z = np.empty((ORDER + 1, N), dtype=np.complex128)
-    V = np.empty((ORDER + 1, 6, 4), dtype=np.complex128)
+    V = np.empty((ORDER + 1, 4, 6), dtype=np.complex128)
     work = np.empty((3, N), dtype=np.complex128)
     zp, dz, rhs = work[0], work[1], work[2]
+    pt, dpt = np.empty((7, 6), dtype=np.complex128), np.ascontiguousarray(dpar.T)
+    acc6 = np.empty(6, dtype=np.complex128)
     for p in range(starts.shape[0]):
         z = Z[0]
         z[:] = starts[p]
@@ -340,19 +446,15 @@ def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_
         fresh = True
         for _ in range(max_steps if ok else 0):
             if fresh:
-                _taylor(Z, V, pc, dpar, J, piv, rhs)
+                pt[:, :] = pc.T
+                _taylor_t(Z, V, pt, dpt, J, piv, rhs, acc6)
                 if h == 0.0:
                     rad = (target * (1.0 + _norm(z)) / max(_norm(Z[ORDER]), 1e-300)) ** (1.0 / ORDER)
                     h = min(0.1, rad / abs(_tau(0.0, gamma)[1]))
                 fresh = False
             t1 = 1.0 if h >= 1.0 - t else t + h
             tau1 = 1.0 + 0.0j if t1 == 1.0 else _tau(t1, gamma)[0]
-            delta = tau1 - tau_c
-            for i in range(N):  # Horner
-                acc = Z[ORDER, i]
-                for j in range(ORDER - 1, -1, -1):
-                    acc = acc * delta + Z[j, i]
-                zp[i] = acc
+            _pade(Z, tau1 - tau_c, zp)
             if t1 == 1.0:
                 pc[:, :] = par1
             else:

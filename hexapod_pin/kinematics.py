@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ._checks import as_array, as_array_quick, broadcast_batch, require_design
+from ._checks import as_array, broadcast_batch, check_pose_array, require_design
 from .design import HexapodDesign
 from .errors import SingularityError
 from .rotations import angular_velocity_matrix, cross
@@ -73,11 +73,6 @@ class LegKinematics:
     def J_B(self) -> np.ndarray:
         """The base Jacobian of these samples, ``(..., 6, 6)`` (see :func:`base_jacobian`)."""
         return _jacobian_rows(self.unit_vectors, self.base_arms)
-
-
-def check_pose_array(pose: object, name: str = "pose") -> np.ndarray:
-    """Validate a pose array ``(..., 6)`` [m, rad]; raise :class:`~hexapod_pin.errors.InputError` if bad."""
-    return as_array_quick(pose, name, _S6)
 
 
 def _poses(design: object, pose: object, base_pose: object | None) -> tuple[np.ndarray, np.ndarray | None]:
@@ -159,7 +154,6 @@ def _inverse_kinematics(design: HexapodDesign, p: np.ndarray, z: np.ndarray | No
     return obj
 
 
-_S6 = (6,)
 _NO_BASE = np.zeros((0, 6))
 _NO_BASE.setflags(write=False)
 #: Layout of one pose's row of :func:`_ik_batch`'s output: b (6), spindle angles (6), leg vectors, unit vectors,
@@ -182,7 +176,7 @@ def design_constants(design: HexapodDesign) -> np.ndarray:
     hit = _DESIGN_CONSTANTS.get(id(design))
     if hit is not None and hit[0]() is design:
         return hit[1]
-    from .interference import interference_constants  # a cycle: interference imports this module
+    from .interference import interference_constants  # interference imports _checks, not this module
 
     radius, exclusion, plates = interference_constants(design)
     c = np.concatenate(

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from hexapod_pin import HexapodDesign, InputError
+from hexapod_pin.collision import PinocchioClearance
 from hexapod_pin.control import IdealStabilization, InternalModel, Measurement, Reference
 from hexapod_pin.envelope import (
     LIMITS,
@@ -21,6 +22,7 @@ from hexapod_pin.envelope import (
     motion_usage,
     screen_envelope,
 )
+from hexapod_pin.interference import leg_clearances
 from hexapod_pin.kinematics import inverse_kinematics
 from hexapod_pin.model import HexapodModel
 from hexapod_pin.reference_design import BASE_PLATE_RADIUS
@@ -30,6 +32,7 @@ from hexapod_pin.sweeps.engine import prepare
 from hexapod_pin.sweeps.envelope import main
 from hexapod_pin.sweeps.registry import CaseContext
 from hexapod_pin.trajectories import Sinusoid
+from hexapod_pin.workspace import workspace_margins
 
 
 def _context(design):
@@ -70,7 +73,9 @@ def test_screen_equals_the_ideal_feedforward_on_the_sampled_motion(design, dof, 
     held_n = np.broadcast_to(held, (n, 6))
     ref = motion_usage(design, held_n, np.zeros((n, 6)), bs.pose, bs.twist, u)
     np.testing.assert_allclose(screen.usage[0, 0], ref.usage, rtol=1e-9)
-    assert 0.0 < screen.usage[0, 0].min() and screen.usage[0, 0].max() < 1.0
+    clear = LIMITS.index("leg_clearance")  # the closest legs meet at platform anchors the held platform keeps apart
+    assert 0.0 < np.delete(screen.usage[0, 0], clear).min() and screen.usage[0, 0].max() < 1.0
+    assert screen.usage[0, 0, clear] == 0.0
 
 
 def test_limit_logic_on_hand_made_cases(design):
@@ -80,8 +85,10 @@ def test_limit_logic_on_hand_made_cases(design):
                   condition_max=0.4 * design.max_condition_number, moment_peak=0.6 * design.motor_torque_peak,
                   moment_rms=0.7 * design.motor_torque_continuous,
                   motor_speed_peak=0.8 * design.motor_speed_max)  # fmt: skip
+    c_home = leg_clearances(design, held_pose(design)).clearance
+    values["clearance_min"] = c_home - 0.3 * (c_home - design.min_leg_clearance) * np.linspace(0.5, 1.0, 6)
     u = limit_usage(design, home, np.full(6, design.leg_length_min), half, **values)
-    np.testing.assert_allclose(u.usage, [1.0, 0.25, 0.5, 0.4, 0.6, 0.7, 0.8], rtol=1e-12)
+    np.testing.assert_allclose(u.usage, [1.0, 0.25, 0.5, 0.4, 0.6, 0.7, 0.8, 0.3], rtol=1e-12)
     assert LIMITS[int(u.binding)] == "stroke" and bool(u.within) and float(u.margin) == pytest.approx(0.0, abs=1e-12)
     u = limit_usage(design, home, home, half, **{**values, "moment_rms": 1.5 * design.motor_torque_continuous})
     assert u.usage[0] == pytest.approx(0.5) and LIMITS[int(u.binding)] == "moment_rms"
@@ -90,13 +97,13 @@ def test_limit_logic_on_hand_made_cases(design):
     # boundaries: usage_k = (d / d_k)^p reaches 1 at d_k exactly (log-log interpolation of a power law)
     d = np.geomspace(1e-3, 0.1, 9)
     f = np.array([1.0, 2.0])
-    d_k = np.array([0.5, 0.02, 0.003, 0.5, 0.05, 0.0005, 0.07])  # stroke and condition never, moment_rms below
-    d_k = np.broadcast_to(d_k, (2, 7)).copy()
+    d_k = np.array([0.5, 0.02, 0.003, 0.5, 0.05, 0.0005, 0.07, 0.2])  # stroke, condition never, moment_rms below
+    d_k = np.broadcast_to(d_k, (2, 8)).copy()
     d_k[1, 1] = 0.0025  # at 2 Hz the U-joint binds first
     usage = (d[:, None, None] / d_k[None]) ** 2.0
     usage[..., 5] = 0.5  # moment_rms: never at 1 Hz...
     usage[:, 1, 5] = 2.0  # ...and beyond already at the smallest displacement at 2 Hz
-    lims = LimitUsage(*(np.zeros((9, 2, 6)),) * 2, *(np.zeros((9, 2)),) * 6, usage)
+    lims = LimitUsage(*(np.zeros((9, 2, 6)),) * 2, *(np.zeros((9, 2)),) * 6, np.zeros((9, 2, 6)), usage)
     s = EnvelopeScreen("x", d, d, f, lims)
     np.testing.assert_allclose(s.boundary("u_joint"), [0.02, 0.0025], rtol=1e-12)
     np.testing.assert_allclose(s.boundary("spherical_joint"), [0.003, 0.003], rtol=1e-12)
@@ -105,10 +112,45 @@ def test_limit_logic_on_hand_made_cases(design):
     cap, first = s.capability()
     assert cap[0] == pytest.approx(0.003) and LIMITS[first[0]] == "spherical_joint"
     assert cap[1] == 0.0 and LIMITS[first[1]] == "moment_rms"
-    unused = LimitUsage(*(np.zeros((9, 2, 6)),) * 2, *(np.zeros((9, 2)),) * 6, np.full((9, 2, 7), 0.1))
+    unused = LimitUsage(
+        *(np.zeros((9, 2, 6)),) * 2, *(np.zeros((9, 2)),) * 6, np.zeros((9, 2, 6)), np.full((9, 2, 8), 0.1)
+    )
     none = EnvelopeScreen("x", d, d, f, unused)
     cap, first = none.capability()
     assert cap.tolist() == [math.inf, math.inf] and first.tolist() == [-1, -1]
+
+
+def test_the_screen_reports_leg_interference(design):
+    """A layout whose legs of neighbouring pairs pass 47 mm apart mid-way, with 3 mm of clearance above its limit at
+    the held pose, under a base translation in y: the screen's clearance is the minimum of Pinocchio's (coal) over
+    the sampled motion, and its usage crosses 1 where the workspace's leg-clearance limit is first violated on the
+    motion. (With the reference layout the closest legs are the pairs at their shared platform anchors, which a
+    held platform keeps apart: the usage stays 0.)"""
+    from hexapod_pin.sweeps.params import apply_design
+
+    layout = {"anchors.base_radius": 0.546, "anchors.platform_radius": 0.320, "anchors.base_pair_angle": 0.473,
+              "anchors.platform_pair_angle": 0.613, "anchors.height": 0.658}  # fmt: skip
+    crossing = apply_design(design, layout)
+    c_home = float(leg_clearances(crossing, held_pose(crossing)).clearance.min())
+    assert c_home > 0.04
+    crossing = crossing.replace(min_leg_clearance=c_home - 0.003)
+    n, f = 16, 1.0
+    disp = np.geomspace(0.01, 0.12, 12)
+    screen = screen_envelope(crossing, "y", disp, [f], phases=n)
+    theta = 2.0 * math.pi * np.arange(-n // 4, n // 4 + 1) / n
+    base = np.zeros((theta.size, 6))
+    held = np.broadcast_to(held_pose(crossing), base.shape)
+    base[:, 1] = disp[-1] * np.sin(theta)
+    pin = PinocchioClearance(crossing).clearances(held, base).clearance
+    np.testing.assert_allclose(screen.limits.clearance_min[-1, 0], pin.min(axis=0), rtol=0, atol=1e-9)
+    usage = screen.limits.usage[:, 0, LIMITS.index("leg_clearance")]
+    assert usage.min() < 1.0 < usage.max()
+    for i, a in enumerate(disp):
+        base[:, 1] = a * np.sin(theta)
+        clear = workspace_margins(crossing, held, base).leg_clearance
+        assert (usage[i] <= 1.0) == bool(np.all(clear >= crossing.min_leg_clearance)), i
+    ref = screen_envelope(design, "y", disp, [f], phases=n).limits.usage[..., LIMITS.index("leg_clearance")]
+    assert np.all(ref == 0.0)
 
 
 @pytest.fixture(scope="module")

@@ -36,6 +36,11 @@ class Study:
         check: optional ``check(params) -> None`` run on the client for every case before anything is computed;
             it raises :class:`SweepSpecError` for an inconsistent combination.
         description: one line.
+        batch: optional ``batch([(params, context), ...]) -> [mapping or exception, ...]``: the same study for many
+            cases at once (module-level), each entry equal to ``function(params, context)`` or the exception it
+            raises; the engine gives it only cases of one :attr:`batch_key`.
+        batch_key: optional ``batch_key(params, context) -> hashable or None``: cases with equal keys may run in
+            one :attr:`batch` call (``None``: run alone). Computed on the client, so it must be cheap.
     """
 
     name: str
@@ -45,6 +50,8 @@ class Study:
     parameters: Mapping[str, Param] = field(default_factory=dict)
     check: Callable[[Mapping[str, Any]], None] | None = None
     description: str = ""
+    batch: Callable[[list], list] | None = None
+    batch_key: Callable[[Mapping[str, Any], CaseContext], Any] | None = None
 
 
 _REGISTRY: dict[str, Study] = {}
@@ -58,22 +65,43 @@ def register_study(
     parameters: Mapping[str, Param] | None = None,
     check: Callable[[Mapping[str, Any]], None] | None = None,
     description: str = "",
+    batch: Callable[[list], list] | None = None,
+    batch_key: Callable[[Mapping[str, Any], CaseContext], Any] | None = None,
 ) -> Callable[[StudyFunction], StudyFunction]:
     """Decorator registering ``function`` as the study ``name`` (see :class:`Study`); returns it unchanged."""
+    if (batch is None) != (batch_key is None):
+        raise SweepSpecError(f"study {name!r}: batch and batch_key go together")
 
     def deco(function: StudyFunction) -> StudyFunction:
         _REGISTRY[name] = Study(
-            name, function, tuple(metrics), dict(arrays or {}), dict(parameters or {}), check, description
+            name,
+            function,
+            tuple(metrics),
+            dict(arrays or {}),
+            dict(parameters or {}),
+            check,
+            description,
+            batch,
+            batch_key,
         )
         return function
 
     return deco
 
 
+#: The modules that register the built-in studies, imported by name when the registry is first read: they sit
+#: above the engine (they run closed loops), so the registry names them instead of importing them.
+BUILTIN_STUDY_MODULES = (
+    "hexapod_pin.sweeps.builtin",
+    "hexapod_pin.sweeps.robustness",
+    "hexapod_pin.sweeps.design_search",
+)
+
+
 def studies() -> dict[str, Study]:
     """The registered studies by name (the built-in ones included)."""
-    from . import builtin, robustness  # noqa: F401  (registers the built-in studies)
-
+    for module in BUILTIN_STUDY_MODULES:
+        importlib.import_module(module)  # registers its studies (a no-op once imported)
     return dict(_REGISTRY)
 
 
