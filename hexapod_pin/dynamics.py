@@ -186,7 +186,7 @@ def _single_tree(pose, twist, acc, base_pose, base_twist, base_acc, has_base, ch
     if check:
         f, ints = np.empty((1, _WM_SIZE)), np.empty((1, 8), dtype=np.int64)
         z = base_pose.reshape((1, 6)) if has_base else np.empty((0, 6))
-        margin = np.nan if _margins_batch(pose.reshape((1, 6)), z, dc, f, ints) else f[0, _WM_MARGIN]
+        margin = np.nan if _margins_batch(pose.reshape((1, 6)), z, dc, f, ints, check) else f[0, _WM_MARGIN]
     zero = np.zeros(6)
     tree_state_poses(pose, twist, zero, base_pose, base_twist, zero, cf, ci, ws)
     _, _, _, _, _, _, _, legs = _views(ws, ci[41], ci[42])
@@ -220,36 +220,29 @@ def _fast_state(
     the workspace and builds the tree state (:func:`_single_tree`). ``None`` for anything else, or for a bad value:
     the caller's checks, in their order, then name the problem. ``acc`` and ``base_acc`` are only checked (the
     tree state has zero accelerations)."""
+    pose, twist = _one(pose), _one(twist)
     if pose is None or twist is None:
         return None
-    for x in (pose, twist, acc, base_pose, base_twist, base_acc):
-        if x is not None and not (
-            type(x) is np.ndarray
-            and x.dtype == _F64
-            and x.size == 6
-            and x.ndim <= 2
-            and x.shape[-1] == 6
-            and x.flags.c_contiguous
-        ):
-            return None
+    z6 = _ZERO_6
+    acc = z6 if acc is None else _one(acc)
     moving = base_pose is not None
-    if not hm.moving_base and (moving or base_twist is not None or base_acc is not None):
+    base_pose = z6 if base_pose is None else _one(base_pose)
+    base_twist = z6 if base_twist is None else _one(base_twist)
+    base_acc = z6 if base_acc is None else _one(base_acc)
+    if acc is None or base_pose is None or base_twist is None or base_acc is None:
+        return None
+    if not hm.moving_base and not (base_pose is z6 and base_twist is z6 and base_acc is z6):
         return None
     ss = hm.__dict__.get("_single_call_state")
     if ss is None:
         ss = hm._single_call_state = hm.sample_state()
-    z6 = _ZERO_6
-    m = _single_tree(
-        pose.reshape(6), twist.reshape(6), z6 if acc is None else acc.reshape(6),
-        z6 if base_pose is None else base_pose.reshape(6), z6 if base_twist is None else base_twist.reshape(6),
-        z6 if base_acc is None else base_acc.reshape(6), moving, bool(check_workspace), design_constants(hm.design),
-        hm._cf, hm._ci, ss.ws,
-    )  # fmt: skip
+    m = _single_tree(pose, twist, acc, base_pose, base_twist, base_acc, moving, bool(check_workspace),
+                     design_constants(hm.design), hm._cf, hm._ci, ss.ws)  # fmt: skip
     if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # a bad value, near or beyond a limit, or a zero-length leg
         if m == -np.inf:
             return None
         if check_workspace:
-            check_pose(hm.design, pose.reshape(1, 6), None if base_pose is None else base_pose.reshape(1, 6))
+            check_pose(hm.design, pose.reshape(1, 6), base_pose.reshape(1, 6) if moving else None)
         b = ss.legs[:, 0]
         if not b.min() > 0.0:
             refuse_zero_length(b[None])
@@ -257,6 +250,15 @@ def _fast_state(
 
 
 _F64 = np.dtype(np.float64)
+
+
+def _one(x: object) -> np.ndarray | None:
+    """``x`` as a ``(6,)`` view when it is a C-contiguous ``float64`` array ``(6,)`` or ``(1, 6)``, else ``None``."""
+    if type(x) is not np.ndarray or x.dtype is not _F64 or x.size != 6 or not x.flags.c_contiguous:
+        return None
+    if x.ndim == 1:
+        return x
+    return x.reshape(6) if x.ndim == 2 and x.shape[1] == 6 else None
 
 
 @njit(cache=True)

@@ -178,7 +178,7 @@ def _margins(design: HexapodDesign, p: np.ndarray, z: np.ndarray | None) -> tupl
     P = np.ascontiguousarray(p.reshape(n, 6), dtype=float)
     Z = _NO_BASE if z is None else np.ascontiguousarray(z.reshape(n, 6), dtype=float)
     f, i = np.empty((n, _WM_SIZE)), np.empty((n, 8), dtype=np.int64)
-    if _margins_batch(P, Z, design_constants(design), f, i):
+    if _margins_batch(P, Z, design_constants(design), f, i, False):
         b = f[:, _WM_B : _WM_B + 6].reshape(p.shape)
         try:
             refuse_zero_length(b)
@@ -243,14 +243,55 @@ def condition_number6(J, W) -> float:
 
 
 @njit(cache=True)
-def _margins_batch(pose, base_pose, dc, f, ints) -> bool:
+def condition_bound6(J, W) -> float:
+    """An upper bound on the 2-norm condition number of ``J (6, 6)``, at most 6 times it: ``||J||_F ||J^-1||_F``
+    (the inverse by Gauss-Jordan elimination with partial pivoting in ``W (6, 6)``, its columns left permuted: the
+    Frobenius norm does not see it), inflated by ``1e-12`` relative for round-off; ``inf`` when singular."""
+    nj = 0.0
+    for r in range(6):
+        for c in range(6):
+            W[r, c] = J[r, c]
+            nj += J[r, c] * J[r, c]
+    for c in range(6):
+        p, big = c, abs(W[c, c])
+        for r in range(c + 1, 6):
+            if abs(W[r, c]) > big:
+                p, big = r, abs(W[r, c])
+        if not big > 0.0:
+            return math.inf
+        if p != c:
+            for k in range(6):
+                W[c, k], W[p, k] = W[p, k], W[c, k]
+        inv = 1.0 / W[c, c]
+        W[c, c] = 1.0
+        for k in range(6):
+            W[c, k] *= inv
+        for r in range(6):
+            if r != c:
+                f = W[r, c]
+                W[r, c] = 0.0
+                for k in range(6):
+                    W[r, k] -= f * W[c, k]
+    ni = 0.0
+    for r in range(6):
+        for c in range(6):
+            ni += W[r, c] * W[r, c]
+    return math.sqrt(nj * ni) * (1.0 + 1e-12)
+
+
+@njit(cache=True)
+def _margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
     """:func:`workspace_margins` per pose ``(N, 6)`` (``base_pose (N, 6)``, or ``(0, 6)`` for a base at rest at
     {I}), compiled, into ``f (N, _WM_SIZE)`` and ``ints (N, 8)``: the clearance partners (6), the limiting
     constraint and its leg. The legs of :func:`~hexapod_pin.kinematics.leg_values` (the inverse kinematics'
     arithmetic), ``cond`` of the scaled ``J_p`` (:func:`condition_number6`), the clearances of
     :func:`~hexapod_pin.interference_kernel.leg_clearances_kernel` on the joint centres of
     :func:`~hexapod_pin.interference.joint_centres` (the clearance functions' arithmetic). Returns whether a leg
-    has zero length (its row is then incomplete: the caller raises)."""
+    has zero length (its row is then incomplete: the caller raises).
+
+    ``gate``: only the smallest margin's comparison with :data:`FAST_MARGIN_GUARD` is wanted (the hot paths' check):
+    the condition margin is then that of :func:`condition_bound6` (a lower bound on the exact one) unless that
+    bound is not past the guard, when the exact value is computed; the other values are unchanged."""
     has_base = base_pose.shape[0] > 0
     R, R_B, Rc, Rc_B = np.empty((3, 3)), np.eye(3), np.empty((3, 3)), np.empty((3, 3))
     r, rho, u, o, bvec, e = (
@@ -290,7 +331,9 @@ def _margins_batch(pose, base_pose, dc, f, ints) -> bool:
             J[i, 3] = (r[i, 1] * e2 - r[i, 2] * e1) * inv_L
             J[i, 4] = (r[i, 2] * e0 - r[i, 0] * e2) * inv_L
             J[i, 5] = (r[i, 0] * e1 - r[i, 1] * e0) * inv_L
-        cond = condition_number6(J, W)
+        cond = condition_bound6(J, W) if gate else c_max
+        if not (c_max - cond) / (c_max - 1.0) > FAST_MARGIN_GUARD:  # not decisive (or no gate): the exact value
+            cond = condition_number6(J, W)
         row[_WM_COND] = cond
         nc = (c_max - cond) / (c_max - 1.0)
         for i in range(6):
@@ -460,7 +503,7 @@ def require_in_workspace_checked(design: HexapodDesign, p: np.ndarray, z: np.nda
     n = math.prod(p.shape[:-1])
     P = np.ascontiguousarray(p.reshape(n, 6), dtype=float)
     Z = _NO_BASE if z is None else np.ascontiguousarray(z.reshape(n, 6), dtype=float)
-    if _smallest_margins(P, Z, design_constants(design), np.empty(n)) > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:
+    if _smallest_margins(P, Z, design_constants(design), np.empty(n), True) > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:
         return
     check_pose(design, p, z)
 
@@ -470,19 +513,20 @@ def smallest_margins(design: HexapodDesign, pose: np.ndarray, base_pose: np.ndar
     ``(N, 6)`` in {I}, compiled; no input checks."""
     out = np.empty(pose.shape[0])
     P, Z = np.ascontiguousarray(pose, dtype=float), np.ascontiguousarray(base_pose, dtype=float)
-    _smallest_margins(P, Z, design_constants(design), out)
+    _smallest_margins(P, Z, design_constants(design), out, False)
     return out
 
 
 @njit(cache=True)
-def _smallest_margins(pose, base_pose, dc, out) -> float:
+def _smallest_margins(pose, base_pose, dc, out, gate) -> float:
     """``out (N,)``: :func:`_margins_batch`'s smallest margin per pose, one pose at a time (no other output), NaN
-    for a pose with a leg of zero length; returns the smallest of them (NaN if any is: it fails every test)."""
+    for a pose with a leg of zero length; returns the smallest of them (NaN if any is: it fails every test).
+    ``gate``: as :func:`_margins_batch`'s (lower bounds, for the comparison with :data:`FAST_MARGIN_GUARD` only)."""
     f, ints = np.empty((1, _WM_SIZE)), np.empty((1, 8), dtype=np.int64)
     worst = math.inf
     has_base = base_pose.shape[0] > 0
     for k in range(pose.shape[0]):
-        zero = _margins_batch(pose[k : k + 1], base_pose[k : k + 1] if has_base else base_pose, dc, f, ints)
+        zero = _margins_batch(pose[k : k + 1], base_pose[k : k + 1] if has_base else base_pose, dc, f, ints, gate)
         out[k] = math.nan if zero else f[0, _WM_MARGIN]
         if not out[k] >= worst:
             worst = out[k]
