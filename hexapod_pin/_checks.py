@@ -191,6 +191,13 @@ def as_array_quick(x: object, name: str, tail: tuple[int, ...]) -> np.ndarray:
 _SMALL = 64
 
 
+def writable(x: np.ndarray) -> np.ndarray:
+    """``x``, or a copy of it when it is read-only (a design's arrays, ``home_pose``): numba compiles one
+    specialisation of a kernel per array flag, so the kernels are given writable arrays only (they do not write
+    their inputs)."""
+    return x if x.flags.writeable else x.copy()
+
+
 def check_pose_array(pose: object, name: str = "pose") -> np.ndarray:
     """Validate a pose array ``(..., 6)`` [m, rad]; raise :class:`~hexapod_pin.errors.InputError` if bad."""
     return as_array_quick(pose, name, _S6)

@@ -74,7 +74,7 @@ def end_batch(active, rk, dt, rk4, table, row, cf, ci, ws, limits, work) -> int:
 def start_batch(active, rk, table, row, cf, ci, ws) -> None:
     """The tree state of each case's ``rk`` state ``x, V`` at its base ``table[b, row]`` (a run's first step)."""
     for b in active:
-        tree_state_rk(rk[b], RK_X, table[b, row], cf, ci, ws[b])
+        tree_state_rk(rk[b], np.int64(RK_X), table[b, row], cf, ci, ws[b])  # int64: one specialisation
 
 
 @njit(cache=True)

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_array, as_positive, as_scalar, as_vectors, as_vectors_quick, require_finite
+from ._checks import as_array, as_positive, as_scalar, as_vectors, as_vectors_quick, require_finite, writable
 from .design import MAX_NAME_LENGTH, HexapodDesign, RigidBody
 from .dynamics import DynamicsResult, SampleDynamics, platform_dynamics
 from .errors import InputError, InputTypeError
@@ -287,6 +287,7 @@ class InternalModel:
     ) -> np.ndarray:
         """:meth:`servo_moments` of checked ``float64`` arrays ``(6,)`` (the controllers); the output is checked."""
         st, z = self._sample.state, self._zero6
+        pose = writable(pose)  # a reference's read-only pose: one kernel specialisation (see _checks.writable)
         base_pose = z if base_pose is None else base_pose
         base_acceleration = z if base_acceleration is None else base_acceleration
         if self.leg_velocity_terms:

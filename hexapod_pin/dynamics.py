@@ -170,7 +170,9 @@ def _state_1(
 
 
 def _contiguous(x: np.ndarray) -> np.ndarray:
-    return x if x.flags.c_contiguous else np.ascontiguousarray(x)
+    """``x`` C-contiguous and writable (a copy if need be: see :func:`~hexapod_pin._checks.writable`)."""
+    f = x.flags
+    return x if f.c_contiguous and f.writeable else np.array(x, order="C")
 
 
 @njit(cache=True)
@@ -253,8 +255,12 @@ _F64 = np.dtype(np.float64)
 
 
 def _one(x: object) -> np.ndarray | None:
-    """``x`` as a ``(6,)`` view when it is a C-contiguous ``float64`` array ``(6,)`` or ``(1, 6)``, else ``None``."""
-    if type(x) is not np.ndarray or x.dtype is not _F64 or x.size != 6 or not x.flags.c_contiguous:
+    """``x`` as a ``(6,)`` view when it is a C-contiguous writable ``float64`` array ``(6,)`` or ``(1, 6)``, else
+    ``None``."""
+    if type(x) is not np.ndarray or x.dtype is not _F64 or x.size != 6:
+        return None
+    f = x.flags
+    if not (f.c_contiguous and f.writeable):
         return None
     if x.ndim == 1:
         return x

@@ -260,9 +260,21 @@ def _rotate(theta, R) -> None:
         c1, c2 = 1.0 - angle**2 / 6.0, 0.5 - angle**2 / 24.0
     else:
         c1, c2 = math.sin(angle) / angle, (1.0 - math.cos(angle)) / angle**2
-    K = np.array([[0.0, -theta[2], theta[1]], [theta[2], 0.0, -theta[0]], [-theta[1], theta[0], 0.0]])
-    E = np.eye(3) + c1 * K + c2 * np.dot(K, K)
-    R[:, :] = np.dot(E, R)
+    K, E = np.empty((3, 3)), np.empty((3, 3))  # plain loops: numba's np.dot (BLAS) costs seconds to compile
+    K[0, 0], K[0, 1], K[0, 2] = 0.0, -theta[2], theta[1]
+    K[1, 0], K[1, 1], K[1, 2] = theta[2], 0.0, -theta[0]
+    K[2, 0], K[2, 1], K[2, 2] = -theta[1], theta[0], 0.0
+    for i in range(3):
+        for j in range(3):
+            kk = K[i, 0] * K[0, j] + K[i, 1] * K[1, j] + K[i, 2] * K[2, j]
+            E[i, j] = ((1.0 if i == j else 0.0) + c1 * K[i, j]) + c2 * kk
+    for j in range(3):
+        r0, r1, r2 = R[0, j], R[1, j], R[2, j]
+        for i in range(3):
+            K[i, j] = E[i, 0] * r0 + E[i, 1] * r1 + E[i, 2] * r2
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = K[i, j]
 
 
 @njit(cache=True)

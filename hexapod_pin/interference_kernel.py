@@ -28,7 +28,7 @@ PARALLEL_TOL = 1e-14
 BASE_PLATE, PLATFORM_PLATE = 6, 7
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _point_segment_sq(px, py, pz, ax, ay, az, dx, dy, dz, dd) -> float:
     """Squared distance from the point p to the segment a + t d, t in [0, 1] (``dd = d.d``)."""
     wx, wy, wz = px - ax, py - ay, pz - az
@@ -68,7 +68,7 @@ def segment_distance(p1, q1, p2, q2) -> float:
     return math.sqrt(best)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _disc_sdf(x, y, h, R, H) -> float:
     """Signed distance from (x, y, h) to the solid disc ``sqrt(x^2 + y^2) <= R, |h| <= H`` (negative inside)."""
     dr = math.sqrt(x * x + y * y) - R

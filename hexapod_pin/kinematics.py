@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ._checks import as_array, broadcast_batch, check_pose_array, require_design
+from ._checks import as_array, broadcast_batch, check_pose_array, require_design, writable
 from .design import HexapodDesign
 from .errors import SingularityError
 from .rotations import angular_velocity_matrix, cross
@@ -132,7 +132,7 @@ def _inverse_kinematics(design: HexapodDesign, p: np.ndarray, z: np.ndarray | No
         if Z.dtype != np.float64 or not Z.flags.c_contiguous:
             Z = np.ascontiguousarray(Z, dtype=float)
     buf = np.empty((n, _IK_SIZE))
-    zero = _ik_batch(P, Z, design_constants(design), buf)
+    zero = _ik_batch(writable(P), writable(Z), design_constants(design), buf)
     if zero:
         refuse_zero_length(buf[:, _IK_B : _IK_B + 6].reshape(batch + (6,)))
     v3, v6 = batch + (6, 3), batch + (6,)
@@ -154,8 +154,7 @@ def _inverse_kinematics(design: HexapodDesign, p: np.ndarray, z: np.ndarray | No
     return obj
 
 
-_NO_BASE = np.zeros((0, 6))
-_NO_BASE.setflags(write=False)
+_NO_BASE = np.zeros((0, 6))  # writable, as every kernel input (see _checks.writable); it has no element to write
 #: Layout of one pose's row of :func:`_ik_batch`'s output: b (6), spindle angles (6), leg vectors, unit vectors,
 #: U-joint centres, platform joint centres, platform arms, base arms (18 each, legs x xyz), U-joint angles (12,
 #: legs x 2), cone angles (6), R_IM, R_IB (9 each, row-major).

@@ -467,7 +467,7 @@ def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
     platform_rate(xs, Vs, kx)
     if h_next >= 0.0:
         rk4_stage(rk[RK_X:RK_V], rk[RK_V:RK_XS], kx, kv, h_next, xs, Vs)
-        tree_state_rk(rk, RK_XS, next_base, cf, ci, ws)
+        tree_state_rk(rk, np.int64(RK_XS), next_base, cf, ci, ws)  # int64, not a literal: one specialisation
 
 
 @njit(cache=True)
@@ -496,7 +496,7 @@ def rk_end(rk, dt, rk4, base, cf, ci, ws, limits) -> float:
     else:
         rk_euler(rk, dt)
         work = dt * rk[RK_POWER + 1]
-    tree_state_rk(rk, RK_X, base, cf, ci, ws)
+    tree_state_rk(rk, np.int64(RK_X), base, cf, ci, ws)  # int64, not a literal: one specialisation
     acc = work
     for i in range(13):
         acc += rk[RK_X + i]
@@ -599,7 +599,7 @@ def log3(R: np.ndarray, out: np.ndarray, k: int) -> None:
         for i in range(3):
             a[i] = ajj if i == j else 0.5 * (R[i, j] + R[j, i]) / (d * ajj)
         if a[0] * vx + a[1] * vy + a[2] * vz < 0.0:
-            a = -a
+            th = -th  # the axis' sign (th * -a_i equals -th * a_i exactly)
         out[k], out[k + 1], out[k + 2] = th * a[0], th * a[1], th * a[2]
 
 
@@ -612,7 +612,11 @@ def pd_command(ref_pose, ref_twist, ref_acc, pose, twist, K_P, K_D, out) -> None
     e = np.empty(6)
     for i in range(3):
         e[i] = ref_pose[i] - pose[i]
-    log3(np.dot(R_ref, R.T), e, 3)
+    E = np.empty((3, 3))  # R_ref R^T by plain loops (numba's np.dot costs seconds to compile)
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = R_ref[i, 0] * R[j, 0] + R_ref[i, 1] * R[j, 1] + R_ref[i, 2] * R[j, 2]
+    log3(E, e, 3)
     for i in range(6):
         out[i] = ref_acc[i] + K_D[i] * (ref_twist[i] - twist[i]) + K_P[i] * e[i]
 

@@ -39,6 +39,7 @@ from ._checks import (
     broadcast_batch,
     require_design,
     require_finite,
+    writable,
 )
 from .constants import STANDARD_GRAVITY
 from .design import HexapodDesign
@@ -279,10 +280,10 @@ class HexapodModel:
             assert anchor.parentJoint == jp and np.allclose(anchor.placement.translation, design.platform_anchors[i])
         # The compiled kernel's constants (hexapod_pin.tree_kernel): design geometry and tree indices.
         self._kernel_constants = (
-            np.ascontiguousarray(design.platform_anchors, dtype=float),
-            np.ascontiguousarray(design.base_anchors, dtype=float),
-            np.ascontiguousarray(design.u_joint_rotations, dtype=float),
-            np.ascontiguousarray(design.spherical_joint_axes, dtype=float),
+            np.array(design.platform_anchors, dtype=float),  # writable copies (see _checks.writable)
+            np.array(design.base_anchors, dtype=float),
+            np.array(design.u_joint_rotations, dtype=float),
+            np.array(design.spherical_joint_axes, dtype=float),
             float(design.leg_length_min),
             float(self.stroke_scale),
             spindle == "helical",
@@ -897,11 +898,11 @@ def _real(x: object, shape: tuple[int, ...], name: str) -> np.ndarray:
     :class:`InputError` naming it (the compiled kernel does not check bounds, and would compile another
     specialisation for other types)."""
     if len(shape) == 1:
-        return as_vector(x, name, shape[0])
+        return writable(as_vector(x, name, shape[0]))
     a = as_array(x, name, shape)
     if a.shape != shape:
         raise InputError(f"{name}: expected shape {shape}, got {a.shape}")
-    return np.ascontiguousarray(a)
+    return writable(np.ascontiguousarray(a))
 
 
 def _tree_batch(x: object, name: str, size: int) -> np.ndarray:

@@ -33,7 +33,7 @@ LEG_B, LEG_THETA1, LEG_THETA2, LEG_SPHERICAL, LEG_B_DOT = range(5)
 LEG_COLUMNS = 5
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
@@ -97,7 +97,7 @@ def _free_flyer(R, t, V, A, iq, iv, q, v, a, S) -> None:
     a[iv + 2] -= c2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def tree_state(
     R: np.ndarray,
     t: np.ndarray,

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ._checks import LIMIT_TOLERANCE, as_array, require_design
+from ._checks import LIMIT_TOLERANCE, as_array, require_design, writable
 from .design import HexapodDesign
 from .errors import InputError, SingularityError, WorkspaceError
 from .interference import PARTNERS, joint_centres
@@ -175,8 +175,8 @@ def _margins(design: HexapodDesign, p: np.ndarray, z: np.ndarray | None) -> tupl
         WorkspaceError: a leg of zero length (beyond the stroke; its joint angles are undefined).
     """
     n = math.prod(p.shape[:-1])
-    P = np.ascontiguousarray(p.reshape(n, 6), dtype=float)
-    Z = _NO_BASE if z is None else np.ascontiguousarray(z.reshape(n, 6), dtype=float)
+    P = writable(np.ascontiguousarray(p.reshape(n, 6), dtype=float))
+    Z = _NO_BASE if z is None else writable(np.ascontiguousarray(z.reshape(n, 6), dtype=float))
     f, i = np.empty((n, _WM_SIZE)), np.empty((n, 8), dtype=np.int64)
     if _margins_batch(P, Z, design_constants(design), f, i, False):
         b = f[:, _WM_B : _WM_B + 6].reshape(p.shape)
@@ -195,8 +195,7 @@ def _margins(design: HexapodDesign, p: np.ndarray, z: np.ndarray | None) -> tupl
     return f, i
 
 
-_NO_BASE = np.zeros((0, 6))
-_NO_BASE.setflags(write=False)
+_NO_BASE = np.zeros((0, 6))  # writable, as every kernel input (see _checks.writable); it has no element to write
 #: Layout of one pose's float row of :func:`_margins_batch`: b, the stroke, U-joint and spherical margins, the
 #: clearances (6 each), the normalised margins (5 x 6, :data:`LIMITS`' order), cond, the smallest margin.
 _WM_B, _WM_STROKE, _WM_U, _WM_S, _WM_CLEAR, _WM_NORM, _WM_COND, _WM_MARGIN, _WM_SIZE = 0, 6, 12, 18, 24, 30, 60, 61, 62
@@ -501,8 +500,8 @@ def require_in_workspace_checked(design: HexapodDesign, p: np.ndarray, z: np.nda
     """:func:`require_in_workspace` of checked poses ``p (..., 6)`` and base poses ``z`` of the same shape (or
     ``None``): the public functions' single validation passes them on."""
     n = math.prod(p.shape[:-1])
-    P = np.ascontiguousarray(p.reshape(n, 6), dtype=float)
-    Z = _NO_BASE if z is None else np.ascontiguousarray(z.reshape(n, 6), dtype=float)
+    P = writable(np.ascontiguousarray(p.reshape(n, 6), dtype=float))
+    Z = _NO_BASE if z is None else writable(np.ascontiguousarray(z.reshape(n, 6), dtype=float))
     if _smallest_margins(P, Z, design_constants(design), np.empty(n), True) > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:
         return
     check_pose(design, p, z)
@@ -512,7 +511,7 @@ def smallest_margins(design: HexapodDesign, pose: np.ndarray, base_pose: np.ndar
     """The smallest normalised margin (:attr:`WorkspaceReport.margin`) of poses ``(N, 6)`` with base poses
     ``(N, 6)`` in {I}, compiled; no input checks."""
     out = np.empty(pose.shape[0])
-    P, Z = np.ascontiguousarray(pose, dtype=float), np.ascontiguousarray(base_pose, dtype=float)
+    P, Z = writable(np.ascontiguousarray(pose, dtype=float)), writable(np.ascontiguousarray(base_pose, dtype=float))
     _smallest_margins(P, Z, design_constants(design), out, False)
     return out
 
