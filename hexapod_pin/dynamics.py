@@ -336,15 +336,7 @@ def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray | None, Ab: np.nd
     """:func:`_result` of one sample in the single-call buffer ``ss`` (:func:`_state_1`, :func:`_fast_state`;
     ``A``, ``Ab``: ``(6,)`` or ``None``): the same calls (``crba``, ``rnea``, the compiled projections and forces),
     without the batch's loops and chunks."""
-    m, d = hm.model, hm.data
-    q = ss.q
-    gravity = m.gravity.vector  # read now (see _gravity_shortcut)
-    M_t = pin.crba(m, d, q, hm.crba_convention)
-    h_t = pin.rnea(m, d, q, ss.v, ss.a)
-    if hm.moving_base and not (gravity[3] or gravity[4] or gravity[5]):
-        g_t = _NO_GRAVITY_1  # a moving base needs no gravity call (platform_terms)
-    else:
-        g_t = pin.computeGeneralizedGravity(m, d, q)
+    M_t, h_t, g_t, gravity = _tree_terms_1(hm, ss)
     out = np.empty(133)
     c = _contiguous
     _terms_forces_1(ss.ws, hm._ci, M_t, h_t, g_t, gravity, _ZERO_6 if A is None else c(A),
@@ -354,6 +346,31 @@ def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray | None, Ab: np.nd
         _check_singular(out[132:133], mats[2])
     return _new(DynamicsResult, F=vecs[2], servo_moments=vecs[3], M=mats[0], M_B=mats[1], G=vecs[0], g=vecs[1],
                 J_p=mats[2])  # fmt: skip
+
+
+def _tree_terms_1(hm: HexapodModel, ss: SampleState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pinocchio's calls for one sample of the single-call buffer ``ss``: ``M_t = crba(q)``, ``h_t = rnea(q, v,
+    c)``, ``g_t`` (empty with a moving base and a linear gravity field, see
+    :func:`~hexapod_pin.loop_kernel.platform_terms`) and the model's gravity vector, read now."""
+    m, d = hm.model, hm.data
+    q = ss.q
+    gravity = m.gravity.vector  # read now (see _gravity_shortcut)
+    M_t = pin.crba(m, d, q, hm.crba_convention)
+    h_t = pin.rnea(m, d, q, ss.v, ss.a)
+    if hm.moving_base and not (gravity[3] or gravity[4] or gravity[5]):
+        return M_t, h_t, _NO_GRAVITY_1, gravity  # a moving base needs no gravity call (platform_terms)
+    return M_t, h_t, pin.computeGeneralizedGravity(m, d, q), gravity
+
+
+@njit(cache=True)
+def _forward_1(ws, ci, M_t, h_t, g_t, gravity, tau, A_B, moving, pitch, terms, out) -> bool:
+    """:func:`forward_dynamics` of one sample of the single-call buffer ``ws``: :func:`_terms_forces_1` into
+    ``terms (133,)`` (its condition number for the singular-``J_p`` check), then :func:`_accelerations` into
+    ``out (1, 6)``; ``False`` if ``M`` is exactly singular."""
+    _terms_forces_1(ws, ci, M_t, h_t, g_t, gravity, np.zeros(6), A_B, pitch, terms)  # not _ZERO_6: read-only here
+    M, M_B, J = terms[0:36].reshape((1, 6, 6)), terms[36:72].reshape((1, 6, 6)), terms[72:108].reshape((1, 6, 6))
+    G, g = terms[108:114].reshape((1, 6)), terms[114:120].reshape((1, 6))
+    return _accelerations(M, M_B, G, g, J, tau.reshape((1, 6)), pitch, A_B.reshape((1, 6)), moving, out)
 
 
 _NO_GRAVITY_1 = np.zeros(0)
@@ -491,12 +508,15 @@ def forward_dynamics(
     hm = _as_model(model)
     ss = _fast_state(hm, pose, twist, servo_moments, base_pose, base_twist, base_acceleration, check_workspace)
     if ss is not None:  # one sample, every value checked (the moments and the base acceleration too)
-        res = _result_1(hm, ss, None, None)
-        out = np.empty((1, 6))
+        M_t, h_t, g_t, gravity = _tree_terms_1(hm, ss)
+        terms, out = np.empty(133), np.empty((1, 6))
         moving = base_acceleration is not None
-        Ab = base_acceleration.reshape(1, 6) if moving else _ZERO_1  # type: ignore[union-attr]
-        tau = servo_moments.reshape(1, 6)  # type: ignore[union-attr]
-        if _accelerations(res.M, res.M_B, res.G, res.g, res.J_p, tau, hm.design.pitch, Ab, moving, out):
+        Ab = base_acceleration.reshape(6) if moving else _ZERO_6  # type: ignore[union-attr]
+        solved = _forward_1(ss.ws, hm._ci, M_t, h_t, g_t, gravity, servo_moments.reshape(6), Ab, moving,  # type: ignore[union-attr]
+                            hm.design.pitch, terms, out)  # fmt: skip
+        if not 6.0 * terms[132] < PARALLEL_SINGULAR_COND:
+            _check_singular(terms[132:133], terms[72:108].reshape(1, 6, 6))
+        if solved:
             return out
     p = _batch(pose, "pose")
     n = p.shape[0]
