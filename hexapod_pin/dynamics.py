@@ -348,6 +348,32 @@ def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray | None, Ab: np.nd
                 J_p=mats[2])  # fmt: skip
 
 
+def _inverse_1(hm: HexapodModel, ss: SampleState, A: np.ndarray, Ab: np.ndarray) -> DynamicsResult:
+    """:func:`_result_1` of the fast path (:func:`_fast_state`): ``A``, ``Ab`` already checked C-contiguous
+    writable ``(6,)``; the same calls, with the result's fields set in one step."""
+    m, d = hm.model, hm.data
+    q = ss.q
+    gravity = m.gravity.vector  # read now (see _gravity_shortcut)
+    M_t = pin.crba(m, d, q, hm.crba_convention)
+    h_t = pin.rnea(m, d, q, ss.v, ss.a)
+    if hm.moving_base and not (gravity[3] or gravity[4] or gravity[5]):
+        g_t = _NO_GRAVITY_1  # a moving base needs no gravity call (platform_terms)
+    else:
+        g_t = pin.computeGeneralizedGravity(m, d, q)
+    out = np.empty(133)
+    _terms_forces_1(ss.ws, hm._ci, M_t, h_t, g_t, gravity, A, Ab, hm.design.pitch, out)
+    mats, vecs = out[:108].reshape(3, 1, 6, 6), out[108:132].reshape(4, 1, 6)  # indexed (unpacking is slower)
+    if not 6.0 * out[132] < PARALLEL_SINGULAR_COND:
+        _check_singular(out[132:133], mats[2])
+    obj = _OBJECT_NEW(DynamicsResult)
+    _OBJECT_SETATTR(obj, "__dict__", {"F": vecs[2], "servo_moments": vecs[3], "M": mats[0], "M_B": mats[1],
+                                      "G": vecs[0], "g": vecs[1], "J_p": mats[2]})  # fmt: skip
+    return obj
+
+
+_OBJECT_NEW, _OBJECT_SETATTR = object.__new__, object.__setattr__
+
+
 def _tree_terms_1(hm: HexapodModel, ss: SampleState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pinocchio's calls for one sample of the single-call buffer ``ss``: ``M_t = crba(q)``, ``h_t = rnea(q, v,
     c)``, ``g_t`` (empty with a moving base and a linear gravity field, see
@@ -473,7 +499,7 @@ def inverse_dynamics(
     ss = _fast_state(hm, pose, twist, acceleration, base_pose, base_twist, base_acceleration, check_workspace)
     if ss is not None:
         Ab = None if base_acceleration is None else base_acceleration.reshape(6)  # type: ignore[union-attr]
-        return _result_1(hm, ss, acceleration.reshape(6), Ab)  # type: ignore[union-attr]
+        return _inverse_1(hm, ss, acceleration.reshape(6), _ZERO_6 if Ab is None else Ab)  # type: ignore[union-attr]
     p = _batch(pose, "pose")
     n = p.shape[0]
     A = _batch(acceleration, "acceleration", n)
