@@ -280,7 +280,9 @@ def _terms_forces_1(ws, ci, M_t, h_t, g_t, gravity, A, A_B, pitch, out) -> None:
     for i in range(3):
         up[i] = -gravity[i]
     platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g)
-    J[:, :] = J_p
+    for i in range(6):  # element loops: an array assignment compiles numba's shape-error formatting
+        for j in range(6):
+            J[i, j] = J_p[i, j]
     cond = out[132:133]
     M3, MB3, J3 = M.reshape((1, 6, 6)), M_B.reshape((1, 6, 6)), J.reshape((1, 6, 6))
     G2, g2, F2 = G.reshape((1, 6)), g.reshape((1, 6)), F.reshape((1, 6))

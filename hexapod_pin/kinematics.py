@@ -306,7 +306,9 @@ def _legs_batch(pose, base_pose, anchors, base_anchors, b, J) -> bool:
     """:func:`leg_lengths_and_jacobian` over poses ``(N, 6)``; ``base_pose`` ``(N, 6)``, or ``(0, 6)`` for a base
     at rest at {I}. Returns whether a leg has zero length (:func:`legs_kernel` left its row zero)."""
     R, R_B, u = np.empty((3, 3)), np.eye(3), np.empty((6, 3))
-    u[:, :] = base_anchors
+    for i in range(6):  # element loops: an array assignment compiles numba's shape-error formatting
+        for r in range(3):
+            u[i, r] = base_anchors[i, r]
     zero = False
     for k in range(pose.shape[0]):
         rotation_from_cardan(pose[k, 3:], R)

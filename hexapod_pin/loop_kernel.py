@@ -158,10 +158,12 @@ def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F, cond) -> None:
                 LU[r, c] = J_p[k, c, r]
         if not _lu_factor6(LU, piv):
             cond[k] = np.inf
-            F[k, :] = np.nan
+            for c in range(6):  # element loops: an array assignment compiles numba's shape-error formatting
+                F[k, c] = np.nan
             continue
         _lu_solve6(LU, piv, rhs, x)
-        F[k, :] = x
+        for c in range(6):
+            F[k, c] = x[c]
         norm_inv = 0.0  # the inverse's 1-norm, column by column
         for c in range(6):
             for r in range(6):
@@ -541,8 +543,10 @@ def rk_finish(rk, dt) -> None:
     x1, V1 = np.empty(7), np.empty(6)
     rk4_combine(rk[RK_X:RK_V], rk[RK_V:RK_XS], rk[RK_KX:RK_KV].reshape((4, 7)), rk[RK_KV:RK_POWER].reshape((4, 6)),
                 dt, x1, V1)  # fmt: skip
-    rk[RK_X:RK_V] = x1
-    rk[RK_V:RK_XS] = V1
+    for i in range(7):  # element loops: an array assignment compiles numba's shape-error formatting
+        rk[RK_X + i] = x1[i]
+    for i in range(6):
+        rk[RK_V + i] = V1[i]
 
 
 @njit(cache=True)
@@ -553,7 +557,8 @@ def rk_euler(rk, dt) -> None:
         V[i] += dt * rk[RK_KV + i]
     x1 = np.empty(7)
     advance_pose(rk[RK_X:RK_V], V, dt, x1)
-    rk[RK_X:RK_V] = x1
+    for i in range(7):  # an element loop: an array assignment compiles numba's shape-error formatting
+        rk[RK_X + i] = x1[i]
 
 
 @njit(cache=True)

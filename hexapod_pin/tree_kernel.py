@@ -339,7 +339,8 @@ def closure_error(
     tB = np.zeros(3)
     if bq >= 0:
         quaternion_to_rotation(q, bq + 3, R_B)
-        tB[:] = q[bq : bq + 3]
+        for r in range(3):  # an element loop: an array assignment compiles numba's shape-error formatting
+            tB[r] = q[bq + r]
     p = np.empty(3)
     worst = 0.0
     for i in range(6):
