@@ -25,6 +25,7 @@ QUICK = {
     "bench_closed_loop": ["--duration", "0.05", "--repeats", "1"],
     "bench_plant_mujoco": ["--quick"],
     "bench_throughput": ["--quick"],
+    "bench_single_call": ["--quick"],
 }
 #: Options of the full run (the default sizes otherwise).
 FULL = {"bench_closed_loop": ["--full"]}

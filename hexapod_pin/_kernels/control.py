@@ -43,7 +43,7 @@ def log3(R: np.ndarray, out: np.ndarray, k: int) -> None:
         for i in range(3):
             a[i] = ajj if i == j else 0.5 * (R[i, j] + R[j, i]) / (d * ajj)
         if a[0] * vx + a[1] * vy + a[2] * vz < 0.0:
-            a = -a
+            th = -th  # the axis' sign (th * -a_i equals -th * a_i exactly)
         out[k], out[k + 1], out[k + 2] = th * a[0], th * a[1], th * a[2]
 
 
@@ -56,6 +56,10 @@ def pd_command(ref_pose, ref_twist, ref_acc, pose, twist, K_P, K_D, out) -> None
     e = np.empty(6)
     for i in range(3):
         e[i] = ref_pose[i] - pose[i]
-    log3(np.dot(R_ref, R.T), e, 3)
+    E = np.empty((3, 3))  # R_ref R^T by plain loops (numba's np.dot costs seconds to compile)
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = R_ref[i, 0] * R[j, 0] + R_ref[i, 1] * R[j, 1] + R_ref[i, 2] * R[j, 2]
+    log3(E, e, 3)
     for i in range(6):
         out[i] = ref_acc[i] + K_D[i] * (ref_twist[i] - twist[i]) + K_P[i] * e[i]

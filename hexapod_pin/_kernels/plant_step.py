@@ -177,7 +177,7 @@ def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
     platform_rate(xs, Vs, kx)
     if h_next >= 0.0:
         rk4_stage(rk[RK_X:RK_V], rk[RK_V:RK_XS], kx, kv, h_next, xs, Vs)
-        tree_state_rk(rk, RK_XS, next_base, cf, ci, ws)
+        tree_state_rk(rk, np.int64(RK_XS), next_base, cf, ci, ws)  # int64, not a literal: one specialisation
 
 
 @njit(cache=True)
@@ -206,7 +206,7 @@ def rk_end(rk, dt, rk4, base, cf, ci, ws, limits) -> float:
     else:
         rk_euler(rk, dt)
         work = dt * rk[RK_POWER + 1]
-    tree_state_rk(rk, RK_X, base, cf, ci, ws)
+    tree_state_rk(rk, np.int64(RK_X), base, cf, ci, ws)  # int64, not a literal: one specialisation
     acc = work
     for i in range(13):
         acc += rk[RK_X + i]
@@ -250,8 +250,10 @@ def rk_finish(rk, dt) -> None:
     x1, V1 = np.empty(7), np.empty(6)
     rk4_combine(rk[RK_X:RK_V], rk[RK_V:RK_XS], rk[RK_KX:RK_KV].reshape((4, 7)), rk[RK_KV:RK_POWER].reshape((4, 6)),
                 dt, x1, V1)  # fmt: skip
-    rk[RK_X:RK_V] = x1
-    rk[RK_V:RK_XS] = V1
+    for i in range(7):  # element loops: an array assignment compiles numba's shape-error formatting
+        rk[RK_X + i] = x1[i]
+    for i in range(6):
+        rk[RK_V + i] = V1[i]
 
 
 @njit(cache=True)
@@ -262,7 +264,8 @@ def rk_euler(rk, dt) -> None:
         V[i] += dt * rk[RK_KV + i]
     x1 = np.empty(7)
     advance_pose(rk[RK_X:RK_V], V, dt, x1)
-    rk[RK_X:RK_V] = x1
+    for i in range(7):  # an element loop: an array assignment compiles numba's shape-error formatting
+        rk[RK_X + i] = x1[i]
 
 
 @njit(cache=True)

@@ -133,10 +133,12 @@ def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F, cond) -> None:
                 LU[r, c] = J_p[k, c, r]
         if not lu_factor6(LU, piv):
             cond[k] = np.inf
-            F[k, :] = np.nan
+            for c in range(6):  # element loops: an array assignment compiles numba's shape-error formatting
+                F[k, c] = np.nan
             continue
         lu_solve6(LU, piv, rhs, x)
-        F[k, :] = x
+        for c in range(6):
+            F[k, c] = x[c]
         norm_inv = 0.0  # the inverse's 1-norm, column by column
         for c in range(6):
             for r in range(6):

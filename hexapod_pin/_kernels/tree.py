@@ -50,7 +50,7 @@ from .layout import (
 LEG_B, LEG_THETA1, LEG_THETA2, LEG_SPHERICAL, LEG_B_DOT = range(5)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
@@ -114,7 +114,7 @@ def _free_flyer(R, t, V, A, iq, iv, q, v, a, S) -> None:
     a[iv + 2] -= c2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def tree_state(
     R: np.ndarray,
     t: np.ndarray,
@@ -289,6 +289,31 @@ def tree_state_batch(
 
 
 @njit(cache=True)
+def tree_state_cardan_batch(pose, V, A, base_pose, V_B, A_B, cf, ci, q, v, a, S_P, S_B, J_p, J_B, legs) -> bool:
+    """:func:`tree_state` over a batch of Cardan poses ``(N, 6)`` of the platform and the base (the rotations
+    from :func:`rotation_from_cardan`), the constants packed in ``cf``, ``ci`` (see below); every output gains a
+    leading ``(N,)``. The batched paths' one compiled call
+    (:meth:`hexapod_pin.model.hexapod_model.HexapodModel.compiled_arrays`). Returns whether a leg has zero length (its
+    rows are NaN: the caller refuses it)."""
+    zero = False
+    R, R_B = np.empty((3, 3)), np.empty((3, 3))
+    anchors, base_anchors, R_BU, axes, b_min, scale = geometry(cf)
+    helical, leg_q, leg_v, pq, pv, bq, bv = indices(ci)
+    for k in range(pose.shape[0]):
+        rotation_from_cardan(pose[k, 3:], R)
+        rotation_from_cardan(base_pose[k, 3:], R_B)
+        tree_state(
+            R, pose[k, :3], V[k], A[k], R_B, base_pose[k, :3], V_B[k], A_B[k], anchors, base_anchors, R_BU, axes,
+            b_min, scale, helical, leg_q, leg_v, pq, pv, bq, bv,
+            q[k], v[k], a[k], S_P[k], S_B[k], J_p[k], J_B[k], legs[k],
+        )  # fmt: skip
+        for i in range(6):
+            if not legs[k, i, 0] > 0.0:
+                zero = True
+    return zero
+
+
+@njit(cache=True)
 def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
     """``R (3, 3)`` of the unit quaternion ``x[k:k+4] = (qx, qy, qz, qw)``."""
     qx, qy, qz, qw = x[k], x[k + 1], x[k + 2], x[k + 3]
@@ -331,7 +356,8 @@ def closure_error(
     tB = np.zeros(3)
     if bq >= 0:
         quaternion_to_rotation(q, bq + 3, R_B)
-        tB[:] = q[bq : bq + 3]
+        for r in range(3):  # an element loop: an array assignment compiles numba's shape-error formatting
+            tB[r] = q[bq + r]
     p = np.empty(3)
     worst = 0.0
     for i in range(6):
@@ -421,6 +447,7 @@ __all__ = [
     "rotation_from_cardan",
     "tree_state",
     "tree_state_batch",
+    "tree_state_cardan_batch",
     "tree_state_packed",
     "tree_state_poses",
     "within_limits",

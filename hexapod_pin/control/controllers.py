@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .._checks import as_array, as_positive, as_scalar, as_vectors, as_vectors_quick, require_finite
+from .._checks import as_array, as_positive, as_scalar, as_vectors, as_vectors_quick, require_finite, writable
 from .._kernels.control import pd_command
 from .._kernels.projections import add_body_velocity_terms, servo_moments_from_tree
 from .._kernels.tree import rotation_from_cardan, tree_state_poses
@@ -299,6 +299,7 @@ class InternalModel:
     ) -> np.ndarray:
         """:meth:`servo_moments` of checked ``float64`` arrays ``(6,)`` (the controllers); the output is checked."""
         st, z = self.sample_dynamics.state, self._zero6
+        pose = writable(pose)  # a reference's read-only pose: one kernel specialisation (see _checks.writable)
         base_pose = z if base_pose is None else base_pose
         base_acceleration = z if base_acceleration is None else base_acceleration
         if self.leg_velocity_terms:

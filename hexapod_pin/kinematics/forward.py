@@ -22,16 +22,16 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from .._checks import as_array, as_count, as_positive, broadcast_batch, require_design
+from .._checks import as_array_quick, as_count, as_positive, broadcast_batch, require_design
 from .._kernels.linalg6 import lu_factor6, lu_solve6
 from .._kernels.tree import cardan_from_rotation, rotation_from_cardan
 from ..design.hexapod import HexapodDesign
 from ..errors import AssemblyModeError, ConvergenceError, InputError, SingularityError, WorkspaceError
 from ..rotations import CARDAN_SINGULAR_COS, cardan_angles, rotation_matrix
 from .assembly_modes import nearest_other_mode
-from .inverse import check_pose_array, legs_kernel
+from .inverse import DC_INV_L, design_constants, legs_kernel
 from .singularity import PARALLEL_SINGULAR_COND
-from .workspace import check_leg_lengths, require_in_workspace
+from .workspace import check_leg_lengths_checked, condition_number6, require_in_workspace_checked
 
 #: Default residual tolerance on the leg lengths [m]; about 1e4 ulp of a 1 m leg, far below any sensor.
 FK_TOLERANCE = 1e-12
@@ -106,52 +106,53 @@ def forward_kinematics(
         ConvergenceError: the tolerance was not reached within ``max_iter`` (no solution for ``b``, or a poor guess).
     """
     require_design(design)
-    b = as_array(b, "b", (6,))
-    g = check_pose_array(guess, "guess")
+    b = as_array_quick(b, "b", _S6)
+    g = as_array_quick(guess, "guess", _S6)
     tol = as_positive(tol, "tol")
     max_iter = as_count(max_iter, "max_iter", 0, FK_MAX_ITERATIONS_LIMIT)
     if not isinstance(report_modes, (bool, np.bool_)):
         raise InputError(f"report_modes: expected True or False, got {report_modes!r}")
     if base_pose is None:
-        batch = broadcast_batch(("b", "guess"), (b, g))
+        batch = b.shape[:-1] if b.shape == g.shape else broadcast_batch(("b", "guess"), (b, g))
     else:
-        z = check_pose_array(base_pose, "base_pose")
+        z = as_array_quick(base_pose, "base_pose", _S6)
         batch = broadcast_batch(("b", "guess", "base_pose"), (b, g, z))
     if check_workspace:
-        check_leg_lengths(design, b)
+        check_leg_lengths_checked(design, b)
     shape = batch + (6,)
-    n = int(np.prod(batch, dtype=int))
-    bf = np.broadcast_to(b, shape).reshape(n, 6)
-    gf = np.broadcast_to(g, shape).reshape(n, 6)
+    n = math.prod(batch)
+    bf = _flat(b, shape, n)
+    gf = _flat(g, shape, n)
     if base_pose is None:
-        u = np.broadcast_to(design.base_anchors, (n, 6, 3))
+        u = _base_anchors(design)
+        zf = None
     else:
-        zf = np.broadcast_to(z, shape).reshape(n, 6)
+        zf = _flat(z, shape, n)
         R_IB = rotation_matrix(zf[:, 3:])
-        u = zf[:, None, :3] + np.einsum("njk,ik->nij", R_IB, design.base_anchors)
-
-    u = np.ascontiguousarray(u, dtype=float)
+        u = np.ascontiguousarray(zf[:, None, :3] + np.einsum("njk,ik->nij", R_IB, design.base_anchors), dtype=float)
     R, pose, cb = np.empty((n, 3, 3)), np.empty((n, 6)), np.empty(n)
     iters, res, det = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n)
     status, at, cond = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64), np.zeros(n)
-    _newton(
-        np.ascontiguousarray(bf), np.ascontiguousarray(gf, dtype=float), u,
-        np.ascontiguousarray(design.platform_anchors, dtype=float), 1.0 / design.characteristic_length, float(tol),
-        int(max_iter), bool(allow_mode_change), PARALLEL_SINGULAR_COND, MAX_TRANSLATION_STEP, MAX_ROTATION_STEP,
-        R, pose, cb, iters, res, det, status, at, cond,
+    outcome = _newton(
+        bf, gf, u, design_constants(design), float(tol), int(max_iter), bool(allow_mode_change), PARALLEL_SINGULAR_COND,
+        MAX_TRANSLATION_STEP, MAX_ROTATION_STEP, CARDAN_SINGULAR_COS, R, pose, cb, iters, res, det, status, at, cond,
     )  # fmt: skip
-    _raise_failures(status, at, cond, det, iters, res, tol, batch)
-    if np.any(cb < CARDAN_SINGULAR_COS):
+    if outcome & _ANY_FAILURE:
+        _raise_failures(status, at, cond, det, iters, res, tol, batch)
+    if outcome & _ANY_CARDAN:
         cardan_angles(R[cb < CARDAN_SINGULAR_COS])  # raises the SingularityError with its message
-    out = ForwardKinematicsResult(
+    out = _new(
+        ForwardKinematicsResult,
         pose=pose.reshape(shape),
         iterations=iters.reshape(batch),
         residual=res.reshape(batch),
         det_J=det.reshape(batch),
+        other_mode_distance=None,
+        other_mode_pose=None,
     )
     if check_workspace and not allow_mode_change:
         try:
-            require_in_workspace(design, out.pose, base_pose)
+            require_in_workspace_checked(design, out.pose, None if zf is None else zf.reshape(shape))
         except WorkspaceError as err:
             raise AssemblyModeError(
                 f"forward kinematics converged to a pose outside the workspace ({err}): another assembly "
@@ -161,6 +162,31 @@ def forward_kinematics(
         dist, other = _other_modes(design, bf, pose, None if base_pose is None else zf, batch)
         out = replace(out, other_mode_distance=dist.reshape(batch), other_mode_pose=other.reshape(shape))
     return out
+
+
+_S6 = (6,)
+_F64 = np.dtype(np.float64)
+
+
+def _flat(x: np.ndarray, shape: tuple[int, ...], n: int) -> np.ndarray:
+    """``x`` broadcast to ``shape`` as a contiguous ``float64`` array ``(n, 6)`` (``x`` itself when it is one)."""
+    if x.shape != shape:
+        x = np.broadcast_to(x, shape)
+    x = x.reshape(n, 6)
+    return x if x.flags.c_contiguous and x.dtype == _F64 else np.ascontiguousarray(x, dtype=float)
+
+
+def _base_anchors(design: HexapodDesign) -> np.ndarray:
+    """The U-joint centres of a base at rest at {I}, ``(1, 6, 3)`` (the kernel's ``u`` for every sample)."""
+    return design_constants(design)[18:36].reshape(1, 6, 3)
+
+
+def _new(cls: type, **fields: object) -> object:
+    """An instance of the frozen dataclass ``cls`` with these fields (every one), without the generated
+    ``__init__``'s one ``object.__setattr__`` per field."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
 
 
 def _other_modes(
@@ -186,6 +212,8 @@ def _at(i: int, batch: tuple[int, ...]) -> str:
 
 #: Per-sample outcomes of :func:`_newton`.
 _CONVERGED, _SINGULAR, _MODE_CHANGE, _NOT_CONVERGED, _ZERO_LENGTH = 0, 1, 2, 3, 4
+#: Bits of :func:`_newton`'s return value: a sample did not converge; a solution at the Cardan singularity.
+_ANY_FAILURE, _ANY_CARDAN = 1, 2
 
 
 def _raise_failures(status, at, cond, det, iters, res, tol, batch) -> None:
@@ -233,33 +261,48 @@ def _rotate(theta, R) -> None:
         c1, c2 = 1.0 - angle**2 / 6.0, 0.5 - angle**2 / 24.0
     else:
         c1, c2 = math.sin(angle) / angle, (1.0 - math.cos(angle)) / angle**2
-    K = np.array([[0.0, -theta[2], theta[1]], [theta[2], 0.0, -theta[0]], [-theta[1], theta[0], 0.0]])
-    E = np.eye(3) + c1 * K + c2 * np.dot(K, K)
-    R[:, :] = np.dot(E, R)
+    K, E = np.empty((3, 3)), np.empty((3, 3))  # plain loops: numba's np.dot (BLAS) costs seconds to compile
+    K[0, 0], K[0, 1], K[0, 2] = 0.0, -theta[2], theta[1]
+    K[1, 0], K[1, 1], K[1, 2] = theta[2], 0.0, -theta[0]
+    K[2, 0], K[2, 1], K[2, 2] = -theta[1], theta[0], 0.0
+    for i in range(3):
+        for j in range(3):
+            kk = K[i, 0] * K[0, j] + K[i, 1] * K[1, j] + K[i, 2] * K[2, j]
+            E[i, j] = ((1.0 if i == j else 0.0) + c1 * K[i, j]) + c2 * kk
+    for j in range(3):
+        r0, r1, r2 = R[0, j], R[1, j], R[2, j]
+        for i in range(3):
+            K[i, j] = E[i, 0] * r0 + E[i, 1] * r1 + E[i, 2] * r2
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = K[i, j]
 
 
 @njit(cache=True)
-def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singular_cond, max_trans, max_rot,
-            R, pose, cb, iters, res, det, status, at, cond) -> None:  # fmt: skip
+def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, max_trans, max_rot, cardan_cos,
+            R, pose, cb, iters, res, det, status, at, cond) -> int:  # fmt: skip
     """The Newton iteration of :func:`forward_kinematics` per sample, compiled.
 
-    ``b (N, 6)``; ``guess (N, 6)``: the guesses; ``u (N, 6, 3)``: the U-joint centres in {I}; ``anchors (6, 3)``
-    in {M}; ``inv_L``: the Jacobian's angular scaling. Writes the solutions' rotations ``R (N, 3, 3)`` and poses
-    ``pose (N, 6)`` (Cardan, alpha and gamma unwrapped to the guess's branch: continuity along trajectories) with
-    ``cb (N,)`` = cos(beta) (the caller refuses the Cardan singularity), and per sample
-    the iterations, the residual, ``det`` of the scaled ``J_p``, the outcome ``status`` (``_CONVERGED``,
-    ``_SINGULAR``, ``_MODE_CHANGE``, ``_NOT_CONVERGED``, ``_ZERO_LENGTH``), the iteration ``at`` which it failed and
-    ``cond``: the scaled condition number there (``_SINGULAR``), the guess's sign of ``det`` (``_MODE_CHANGE``) or
-    the leg (``_ZERO_LENGTH``).
+    ``b (N, 6)``; ``guess (N, 6)``: the guesses; ``u (N, 6, 3)`` (or ``(1, 6, 3)`` for all): the U-joint centres in
+    {I}; ``dc``: the design's constants (:func:`~hexapod_pin.kinematics.inverse.design_constants`: the anchors in {M},
+    the Jacobian's angular scaling ``1 / L``). Writes the solutions' rotations ``R (N, 3, 3)`` and poses ``pose (N, 6)``
+    (Cardan, alpha and gamma unwrapped to the guess's branch: continuity along trajectories) with ``cb (N,)`` =
+    cos(beta) (the caller refuses the Cardan singularity), and per sample the iterations, the residual, ``det`` of the
+    scaled ``J_p``, the outcome ``status`` (``_CONVERGED``, ``_SINGULAR``, ``_MODE_CHANGE``, ``_NOT_CONVERGED``,
+    ``_ZERO_LENGTH``), the iteration ``at`` which it failed and ``cond``: the scaled condition number there
+    (``_SINGULAR``), the guess's sign of ``det`` (``_MODE_CHANGE``) or the leg (``_ZERO_LENGTH``).
 
     An iterate across ``det J_p = 0`` (without ``allow_mode_change``) does not stop the iteration at once: it goes
     on to tell a solution in another assembly mode (``_MODE_CHANGE``, ``at`` the crossing) from leg lengths without
     a solution (``_NOT_CONVERGED``, ``at`` the crossing; a singular iterate after the crossing counts as this too).
     """
     bl, J, Js, LU = np.empty(6), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
-    r, step, piv = np.empty(6), np.empty(6), np.empty(6, dtype=np.int64)
+    r, step, piv, W = np.empty(6), np.empty(6), np.empty(6, dtype=np.int64), np.empty((6, 6))
+    anchors, inv_L = dc[0:18].reshape((6, 3)), dc[DC_INV_L]
     t = pose[:, :3]
+    outcome = 0
     for k in range(b.shape[0]):
+        uk = u[0] if u.shape[0] == 1 else u[k]
         rotation_from_cardan(guess[k, 3:], R[k])
         for i in range(3):
             t[k, i] = guess[k, i]
@@ -267,7 +310,7 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
         crossed = -1  # the iteration that crossed det J_p = 0 (without allow_mode_change), or -1
         status[k] = _NOT_CONVERGED
         for it in range(max_iter + 1):
-            legs_kernel(R[k], t[k], u[k], anchors, bl, J)
+            legs_kernel(R[k], t[k], uk, anchors, bl, J)
             worst = 0.0
             zero = -1
             for i in range(6):
@@ -295,7 +338,7 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
             elif not allow_mode_change and crossed < 0 and sign != sign0:
                 crossed = it  # go on: a solution there is another mode's, no solution a convergence failure
             if it == 0:  # the guess, every sample
-                c = np.linalg.cond(Js)
+                c = condition_number6(Js, W)
                 if not c < singular_cond:
                     status[k], at[k], cond[k] = _SINGULAR, it, c
                     break
@@ -305,7 +348,7 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
             if it == max_iter:
                 break
             if it > 0:  # every iterate about to take a step (the guess was checked above)
-                c = np.linalg.cond(Js)
+                c = condition_number6(Js, W)
                 if not c < singular_cond:
                     status[k], at[k], cond[k] = _SINGULAR, it, c
                     break
@@ -330,3 +373,8 @@ def _newton(b, guess, u, anchors, inv_L, tol, max_iter, allow_mode_change, singu
         cb[k] = cardan_from_rotation(R[k], pose[k])
         for j in (3, 5):
             pose[k, j] += 2.0 * np.pi * np.round((guess[k, j] - pose[k, j]) / (2.0 * np.pi))
+        if status[k] != _CONVERGED:
+            outcome |= _ANY_FAILURE
+        if cb[k] < cardan_cos:
+            outcome |= _ANY_CARDAN
+    return outcome

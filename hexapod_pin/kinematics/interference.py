@@ -5,7 +5,8 @@ Geometry (``docs/interference.md``):
 - leg i is the capsule of radius ``leg_diameter / 2`` around the segment ``[u_i, o_i]`` between its joint centres
   (the URDF's collision capsules: :func:`~hexapod_pin.description.urdf.leg_capsules`);
 - the plates are solid discs, those of the URDF (:func:`~hexapod_pin.description.urdf.plate_cylinders`): the base plate
-  in {B}, the platform plate in {M};
+in {B},
+  the platform plate in {M};
 - pairs: every leg with every other leg (15 pairs, adjacent legs included: those are the ones that cross), and
   every leg with each plate. Each leg is jointed to both plates; against a plate, the leg's part within
   ``s = leg_diameter`` of its joint on that plate (``min(s, b_i / 2)``) is left out: that is the joint's own region,
@@ -32,12 +33,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .._checks import broadcast_batch, require_design
+from .._checks import broadcast_batch, check_pose_array, require_design
 from .._kernels.interference import leg_clearances_kernel
 from .._kernels.tree import rotation_from_cardan
 from ..description.urdf import plate_cylinders
 from ..design.hexapod import HexapodDesign
-from .inverse import check_pose_array
 
 #: Names of the partners of :attr:`LegClearance.partner`: the legs, then the plates.
 PARTNERS = ("leg 0", "leg 1", "leg 2", "leg 3", "leg 4", "leg 5", "base plate", "platform plate")

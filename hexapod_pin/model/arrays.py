@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import as_array, as_vector
+from .._checks import as_array, as_array_quick, as_vector, writable
 from ..errors import InputError
 from ..rotations import cross, quaternion_from_matrix
 
 EYE3 = np.eye(3)
 SHAPE_3, SHAPE_6, SHAPE_33 = (3,), (6,), (3, 3)
+F64 = np.dtype(np.float64)
 
 
 def real_array(x: object, shape: tuple[int, ...], name: str) -> np.ndarray:
@@ -18,11 +19,11 @@ def real_array(x: object, shape: tuple[int, ...], name: str) -> np.ndarray:
     :class:`InputError` naming it (the compiled kernel does not check bounds, and would compile another
     specialisation for other types)."""
     if len(shape) == 1:
-        return as_vector(x, name, shape[0])
+        return writable(as_vector(x, name, shape[0]))
     a = as_array(x, name, shape)
     if a.shape != shape:
         raise InputError(f"{name}: expected shape {shape}, got {a.shape}")
-    return np.ascontiguousarray(a)
+    return writable(np.ascontiguousarray(a))
 
 
 def tree_batch(x: object, name: str, size: int) -> np.ndarray:
@@ -49,9 +50,10 @@ def local_twist(Rt: np.ndarray, V: np.ndarray) -> np.ndarray:
 
 
 def pose_batch(x: object, name: str, n: int | None = None) -> np.ndarray:
-    a = as_array(x, name, (6,))
-    a = np.atleast_2d(a)
-    if a.ndim != 2:
+    a = as_array_quick(x, name, SHAPE_6)
+    if a.ndim == 1:
+        a = a[None]
+    elif a.ndim != 2:
         raise InputError(f"{name}: expected shape (6,) or (N, 6), got {a.shape}")
     if n is not None and a.shape[0] != n:
         if a.shape[0] == 1:

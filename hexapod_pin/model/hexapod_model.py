@@ -23,7 +23,7 @@ from .._checks import as_array, as_scalar, as_vector, broadcast_batch, require_d
 from .._kernels.layout import CF_SIZE, CI_SIZE, TreeConstants, pack_constants
 from .._kernels.tree import (
     LEG_COLUMNS,
-    tree_state_batch,
+    tree_state_cardan_batch,
 )
 from .._kernels.tree import closure_error as _closure_error_kernel
 from ..constants import STANDARD_GRAVITY
@@ -31,8 +31,8 @@ from ..description.urdf import urdf_string
 from ..design.hexapod import HexapodDesign
 from ..errors import DesignError, InputError, InputTypeError
 from ..kinematics.inverse import LegKinematics, inverse_kinematics, refuse_zero_length
-from ..rotations import cross, matrix_from_quaternion, rotation_matrix
-from .arrays import free_flyer_q, free_flyer_rows, pose_batch, tree_batch
+from ..rotations import cross, matrix_from_quaternion
+from .arrays import F64, free_flyer_q, free_flyer_rows, pose_batch, tree_batch
 from .constrained_dynamics import ConstrainedDynamics
 from .sample_state import SampleState
 from .tree import CRBA_CONVENTIONS, SPINDLE_VARIANTS, build_programmatic, mass_matrix_pattern
@@ -160,10 +160,10 @@ class HexapodModel(ConstrainedDynamics):
             assert anchor.parentJoint == jp and np.allclose(anchor.placement.translation, design.platform_anchors[i])
         # The compiled kernel's constants (hexapod_pin._kernels.tree): design geometry and tree indices.
         self.kernel_constants = TreeConstants(
-            platform_anchors=np.ascontiguousarray(design.platform_anchors, dtype=float),
-            base_anchors=np.ascontiguousarray(design.base_anchors, dtype=float),
-            u_joint_rotations=np.ascontiguousarray(design.u_joint_rotations, dtype=float),
-            spherical_axes=np.ascontiguousarray(design.spherical_joint_axes, dtype=float),
+            platform_anchors=np.array(design.platform_anchors, dtype=float),  # writable copies (_checks.writable)
+            base_anchors=np.array(design.base_anchors, dtype=float),
+            u_joint_rotations=np.array(design.u_joint_rotations, dtype=float),
+            spherical_axes=np.array(design.spherical_joint_axes, dtype=float),
             leg_length_min=float(design.leg_length_min),
             stroke_scale=float(self.stroke_scale),
             helical=spindle == "helical",
@@ -177,6 +177,7 @@ class HexapodModel(ConstrainedDynamics):
         #: The same constants packed for the kernel's real-time entry points (:mod:`hexapod_pin._kernels.layout`).
         self.cf, self.ci = pack_constants(self.kernel_constants, self.nq, self.nv)
         self._pool: pin.ModelPool | None = None
+        self._single: SampleState | None = None
         self._pool_key: tuple = ()
         #: Where ``crba``'s matrix can be nonzero (:func:`mass_matrix_pattern`). After the constants, ``ci`` holds it
         #: as compressed rows twice: restricted to the columns where ``S_P`` can be nonzero (platform and legs), then
@@ -200,6 +201,14 @@ class HexapodModel(ConstrainedDynamics):
         # matrix (mass times lever arm squared): refuse such a design here rather than return infinite dynamics.
         if not np.isfinite(pin.crba(m, self.data, pin.neutral(m))).all():
             raise DesignError("design", design.name, "the tree's mass matrix overflows: masses or inertias too large")
+
+    @property
+    def single_call_state(self) -> SampleState:
+        """A :class:`SampleState` owned by the model for the one-sample calls of ``hexapod_pin.dynamics`` (each call
+        overwrites it; they copy what they return)."""
+        if self._single is None:
+            self._single = self.sample_state()
+        return self._single
 
     def model_pool(self, threads: int) -> pin.ModelPool:
         """A ``pin.ModelPool`` of ``threads`` copies of the model for ``rneaInParallel``, made once and made again
@@ -376,19 +385,19 @@ class HexapodModel(ConstrainedDynamics):
         values ``legs (N, 6, 5)`` (see :class:`SampleState`).
         """
         n, nv = p.shape[0], self.nv
-        for name, x in (("pose", p), ("twist", V), ("acceleration", A), ("base_pose", z), ("base_twist", Vb),
-                        ("base_acceleration", Ab)):  # fmt: skip
-            if x.shape != (n, 6):  # the compiled kernel does not check bounds
-                raise InputError(f"{name}: expected shape ({n}, 6), got {x.shape}")
+        shape = (n, 6)
+        if not (p.shape == V.shape == A.shape == z.shape == Vb.shape == Ab.shape == shape):
+            for name, x in (("pose", p), ("twist", V), ("acceleration", A), ("base_pose", z), ("base_twist", Vb),
+                            ("base_acceleration", Ab)):  # fmt: skip
+                if x.shape != shape:  # the compiled kernel does not check bounds
+                    raise InputError(f"{name}: expected shape ({n}, 6), got {x.shape}")
         q, v, a = np.zeros((n, self.nq)), np.zeros((n, nv)), np.zeros((n, nv))
         S_P, S_B = np.zeros((n, nv, 6)), np.zeros((n, nv, 6))
         J_p, J_B, legs = np.empty((n, 6, 6)), np.empty((n, 6, 6)), np.empty((n, 6, LEG_COLUMNS))
-        c = np.ascontiguousarray
-        tree_state_batch(
-            rotation_matrix(p[:, 3:]), c(p[:, :3]), c(V), c(A), rotation_matrix(z[:, 3:]), c(z[:, :3]), c(Vb), c(Ab),
-            *self.kernel_constants, q, v, a, S_P, S_B, J_p, J_B, legs,
-        )  # fmt: skip
-        refuse_zero_length(legs[:, :, 0])  # its direction is undefined: the kernel's rows are NaN
+        p, V, A, z, Vb, Ab = (x if x.flags.c_contiguous and x.dtype == F64 else np.ascontiguousarray(x, dtype=float)
+                              for x in (p, V, A, z, Vb, Ab))  # fmt: skip
+        if tree_state_cardan_batch(p, V, A, z, Vb, Ab, self.cf, self.ci, q, v, a, S_P, S_B, J_p, J_B, legs):
+            refuse_zero_length(legs[:, :, 0])  # its direction is undefined: the kernel's rows are NaN
         return q, v, a, S_P, S_B, J_p, J_B, legs
 
     def sample_state(self) -> SampleState:
