@@ -21,7 +21,7 @@ from hexapod_pin._kernels.tree import (
 )
 from hexapod_pin.dynamics import newton_euler
 from hexapod_pin.dynamics import platform as dynamics
-from hexapod_pin.dynamics.platform import SampleDynamics
+from hexapod_pin.dynamics.sample_dynamics import SampleDynamics
 from hexapod_pin.kinematics.inverse import inverse_kinematics
 from hexapod_pin.rotations import quaternion_from_matrix, rotation_matrix
 
