@@ -131,3 +131,34 @@ def test_a_user_controller_needs_only_the_package_namespace():
     for name in ("ImuSensors", "PredictiveSensors", "PDGains", "WorkspaceReport", "SingularityReport",
                  "LegKinematics", "LegInterferenceError"):  # fmt: skip
         assert name in hp.__all__
+
+
+def test_one_rule_for_results():
+    """Issue 12's rule for results, applied to every exported function: one quantity comes back as an array (or a
+    float), several as a named type (a dataclass, or a NamedTuple where callers unpack) whose fields the
+    docstring describes; never a bare tuple, list or dict. Constructors return their class."""
+    import dataclasses
+    import inspect
+    import typing
+    from pathlib import Path
+
+    import numpy as np
+
+    import hexapod_pin
+
+    bad = []
+    for name in hexapod_pin.__all__:
+        fn = getattr(hexapod_pin, name)
+        if not inspect.isfunction(fn):
+            continue
+        hint = typing.get_type_hints(fn).get("return")
+        ok = (
+            hint in (np.ndarray, float, Path)
+            or (inspect.isclass(hint) and dataclasses.is_dataclass(hint))
+            or (inspect.isclass(hint) and issubclass(hint, tuple) and hasattr(hint, "_fields"))
+            or (inspect.isclass(hint) and hint.__module__.startswith("hexapod_pin"))
+            or hint == (float | np.ndarray)
+        )
+        if not ok:
+            bad.append(f"{name} -> {hint}")
+    assert not bad, bad

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -280,9 +281,16 @@ def _ik_batch(pose, base_pose, dc, out) -> bool:
     return zero
 
 
+class LegLengthsJacobian(NamedTuple):
+    """:func:`leg_lengths_and_jacobian`'s result: named fields, and it unpacks as ``b, J_p = ...``."""
+
+    b: np.ndarray  #: leg lengths ``(..., 6)`` [m]
+    J_p: np.ndarray  #: the platform Jacobian ``(..., 6, 6)``, ``b_dot = J_p [t_dot; omega]`` (twist in {I})
+
+
 def leg_lengths_and_jacobian(
     design: HexapodDesign, pose: object, base_pose: object | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+) -> LegLengthsJacobian:
     """Leg lengths ``b`` ``(..., 6)`` [m] and ``J_p`` ``(..., 6, 6)`` only: the lean path for throughput.
 
     The same values as :func:`inverse_kinematics` and :func:`platform_jacobian`, without the joint angles and
@@ -299,7 +307,7 @@ def leg_lengths_and_jacobian(
     b = b.reshape(batch + (6,))
     if zero:
         refuse_zero_length(b)
-    return b, J.reshape(batch + (6, 6))
+    return LegLengthsJacobian(b, J.reshape(batch + (6, 6)))
 
 
 @njit(cache=True)
