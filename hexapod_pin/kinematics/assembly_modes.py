@@ -35,6 +35,7 @@ from ..errors import AssemblyModeError, InputError
 from ..rotations import exp_so3, rotation_matrix
 from .inverse import LegKinematics, check_pose_array, inverse_kinematics, leg_lengths_and_jacobian, scaled_jacobian
 from .study_solver import GENERIC_SOLUTION_COUNT, check_architecture_once, solve_geometry
+from .workspace import condition_number6
 
 #: Real solutions are polished until the leg-length residual is at most this [m].
 MODE_TOLERANCE = 1e-12
@@ -161,9 +162,9 @@ def _flags(design: HexapodDesign, legs: LegKinematics):
     stroke = np.minimum(legs.b - design.leg_length_min, design.leg_length_max - legs.b)
     u = design.u_joint_limit - np.max(np.abs(legs.u_joint_angles), axis=-1)
     s = design.spherical_joint_limit - legs.spherical_joint_angles
-    Js = scaled_jacobian(design, legs.J_p)
-    sv = np.linalg.svd(Js, compute_uv=False)
-    cond = sv[..., 0] / np.maximum(sv[..., -1], np.finfo(float).tiny)
+    Js = np.ascontiguousarray(scaled_jacobian(design, legs.J_p))
+    W = np.empty((6, 6))
+    cond = np.array([condition_number6(J, W) for J in Js])  # workspace_margins' own condition number
     joints = np.all(u >= 0.0, axis=-1) & np.all(s >= 0.0, axis=-1)
     return np.all(stroke >= 0.0, axis=-1), joints, cond, np.sign(np.linalg.det(Js)).astype(int)
 
