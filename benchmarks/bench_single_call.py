@@ -30,12 +30,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 from _common import RESULTS, write_report
-from hexapod_pin.forward_kinematics import forward_kinematics
-from hexapod_pin.workspace import check_pose
 
 from hexapod_pin import HexapodDesign
 from hexapod_pin.dynamics import forward_dynamics, inverse_dynamics, mass_matrix
 from hexapod_pin.kinematics import inverse_kinematics
+from hexapod_pin.kinematics.forward import forward_kinematics
+from hexapod_pin.kinematics.workspace import check_pose
 from hexapod_pin.model import HexapodModel
 
 #: name -> (reference, target ratio): ``"rnea"`` or ``"crba+rnea"``.

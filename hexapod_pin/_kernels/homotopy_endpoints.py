@@ -1,7 +1,7 @@
 """Compiled endpoint bookkeeping of the parameter homotopy (``docs/assembly_modes.md``, "Endpoints"): the checks of
 one round of paths and the real solutions' polish, each one compiled call instead of many small array operations.
 
-The rules are those of :mod:`hexapod_pin.study_solver`, which calls these: an endpoint must solve the target
+The rules are those of :mod:`hexapod_pin.kinematics.study_solver`, which calls these: an endpoint must solve the target
 system; failed paths and every good path of a group that ended at one point are re-run; an endpoint is finite when
 its translation is below :data:`homotopy_kernel.AT_INFINITY`; a solution is real when its projective
 representative with largest entry 1 has imaginary parts below the real tolerance, and it is then polished by
