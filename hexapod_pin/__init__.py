@@ -51,6 +51,7 @@ from .simulation.closed_loop import simulate
 from .simulation.plant import Plant
 from .simulation.results import SimulationResult
 from .simulation.trajectories import Circle, FixedPose, Motion, MotionSample, Sinusoid
+from .states import BaseState, PlatformState
 
 _moved.install()  # the flat layout's module paths, with a DeprecationWarning
 
@@ -58,6 +59,7 @@ __all__ = [
     "AssemblyModeError",
     "AssemblyModes",
     "BandLimitedNoise",
+    "BaseState",
     "Circle",
     "ComputedTorque",
     "Controller",
@@ -81,6 +83,7 @@ __all__ = [
     "MotionSample",
     "PDGains",
     "Plant",
+    "PlatformState",
     "PredictiveSensors",
     "Reference",
     "RigidBody",

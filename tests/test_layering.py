@@ -34,7 +34,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "_kernels.*",
     ),
     # a hexapod's data: bodies, the dataclass, the reference design, files; rotations and input checks on designs
-    "design": ("design.*", "_checks", "rotations"),
+    "design": ("design.*", "_checks", "rotations", "states"),
     # the generated URDF (the open tree and its collision geometry)
     "description": ("description.*",),
     # geometry from the design alone: IK, J_p, FK, all assembly modes, workspace, singularity, leg interference

@@ -43,6 +43,7 @@ from ..dynamics.sample_dynamics import SampleDynamics
 from ..errors import InputError, InputTypeError
 from ..model.hexapod_model import HexapodModel
 from ..rotations import rotation_matrix
+from ..states import accepts_states
 
 #: The default control rate [Hz], usual for such drives.
 DEFAULT_RATE = 1000.0
@@ -264,6 +265,7 @@ class InternalModel:
         require_finite(rhs, _STATE_NAMES + ": the generalised force")
         return rhs, sd.state.J_p
 
+    @accepts_states
     def servo_moments(
         self,
         pose: np.ndarray,

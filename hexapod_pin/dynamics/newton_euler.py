@@ -82,6 +82,7 @@ import numpy as np
 
 from ..design.hexapod import HexapodDesign, RigidBody
 from ..errors import InputError, SingularityError
+from ..states import accepts_states
 
 #: Standard gravity [m/s^2] (the same value as :data:`hexapod_pin.model.hexapod_model.STANDARD_GRAVITY`).
 STANDARD_GRAVITY = 9.80665
@@ -207,6 +208,7 @@ def platform_dynamics(
     return inverse_dynamics(model, pose, twist, np.zeros(6), base_pose, base_twist, None)
 
 
+@accepts_states
 def inverse_dynamics(
     model: NewtonEulerModel | HexapodDesign,
     pose: object,

@@ -53,6 +53,7 @@ from ..kinematics.workspace import (
 from ..model.arrays import pose_batch
 from ..model.hexapod_model import HexapodModel
 from ..model.sample_state import SampleState
+from ..states import accepts_states
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
@@ -100,6 +101,7 @@ def as_model(model: HexapodModel | HexapodDesign) -> HexapodModel:
     return _MODELS[-1]
 
 
+@accepts_states
 def platform_dynamics(
     model: HexapodModel | HexapodDesign,
     pose: object,
@@ -459,6 +461,7 @@ def _check_singular(cond_1: np.ndarray, J_p: np.ndarray) -> None:
         raise SingularityError("parallel", f"J_p is singular at sample {k} (cond = {cond[i]:.3g})", float(cond[i]))
 
 
+@accepts_states
 def mass_matrix(
     model: HexapodModel | HexapodDesign, pose: object, base_pose: object | None = None, *, check_workspace: bool = True
 ) -> np.ndarray:
@@ -477,6 +480,7 @@ def mass_matrix(
     return np.swapaxes(st.S_P, -1, -2) @ M_t @ st.S_P
 
 
+@accepts_states
 def inverse_dynamics(
     model: HexapodModel | HexapodDesign,
     pose: object,
@@ -523,6 +527,7 @@ def base_acceleration_batch(hm: HexapodModel, base_acceleration: object | None, 
     return pose_batch(base_acceleration, "base_acceleration", n)
 
 
+@accepts_states
 def forward_dynamics(
     model: HexapodModel | HexapodDesign,
     pose: object,

@@ -34,6 +34,7 @@ from ..errors import InputError
 from ..kinematics.workspace import require_in_workspace
 from ..model.arrays import pose_batch
 from ..model.hexapod_model import HexapodModel
+from ..states import accepts_states
 from .parameters import parameters_from_body
 
 
@@ -47,6 +48,7 @@ def payload_free(design: HexapodDesign) -> HexapodDesign:
     return dataclasses.replace(design, payload=None, name=design.name[: MAX_NAME_LENGTH - len(suffix)] + suffix)
 
 
+@accepts_states
 def payload_regressor(
     model: HexapodModel | HexapodDesign,
     pose: object,

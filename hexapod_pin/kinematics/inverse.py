@@ -30,6 +30,7 @@ from .._kernels.tree import rotation_from_cardan
 from ..design.hexapod import HexapodDesign
 from ..errors import SingularityError
 from ..rotations import angular_velocity_matrix, cross
+from ..states import accepts_states
 
 
 @dataclass(frozen=True)
@@ -102,6 +103,7 @@ def refuse_zero_length(b: np.ndarray) -> None:
     raise err
 
 
+@accepts_states
 def inverse_kinematics(design: HexapodDesign, pose: object, base_pose: object | None = None) -> LegKinematics:
     """Leg lengths and joint angles for platform poses (eqs. 1-2).
 
@@ -288,6 +290,7 @@ class LegLengthsJacobian(NamedTuple):
     J_p: np.ndarray  #: the platform Jacobian ``(..., 6, 6)``, ``b_dot = J_p [t_dot; omega]`` (twist in {I})
 
 
+@accepts_states
 def leg_lengths_and_jacobian(
     design: HexapodDesign, pose: object, base_pose: object | None = None
 ) -> LegLengthsJacobian:
@@ -373,6 +376,7 @@ def _jacobian_rows(e: np.ndarray, arms: np.ndarray) -> np.ndarray:
     return np.concatenate([e, cross(arms, e)], axis=-1)
 
 
+@accepts_states
 def platform_jacobian(
     design: HexapodDesign, pose: object, base_pose: object | None = None, *, legs: LegKinematics | None = None
 ) -> np.ndarray:
@@ -390,6 +394,7 @@ def platform_jacobian(
     return (legs if legs is not None else inverse_kinematics(design, pose, base_pose)).J_p
 
 
+@accepts_states
 def base_jacobian(
     design: HexapodDesign, pose: object, base_pose: object | None = None, *, legs: LegKinematics | None = None
 ) -> np.ndarray:
@@ -407,6 +412,7 @@ def scaled_jacobian(design: HexapodDesign, J_p: np.ndarray) -> np.ndarray:
     return J_p * scale
 
 
+@accepts_states
 def leg_velocities(
     design: HexapodDesign,
     pose: object,

@@ -20,6 +20,7 @@ import numpy as np
 from ..design.hexapod import HexapodDesign
 from ..errors import SingularityError
 from ..rotations import CARDAN_SINGULAR_COS
+from ..states import accepts_states
 from .inverse import inverse_kinematics, platform_jacobian, scaled_jacobian
 
 #: Scaled condition number above which J_p counts as numerically singular (double precision loses >= 8 digits).
@@ -54,6 +55,7 @@ class SingularityReport:
         return self.cardan | self.parallel | self.serial
 
 
+@accepts_states
 def singularity_measures(design: HexapodDesign, pose: object, base_pose: object | None = None) -> SingularityReport:
     """Determinant, condition number and the three kinds of singularity for poses ``(..., 6)``."""
     legs = inverse_kinematics(design, pose, base_pose)

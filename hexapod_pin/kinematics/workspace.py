@@ -29,6 +29,7 @@ from .._checks import LIMIT_TOLERANCE, as_array, require_design, writable
 from .._kernels.interference import leg_clearances_kernel
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, SingularityError, WorkspaceError
+from ..states import accepts_states
 from .interference import PARTNERS, joint_centres
 from .inverse import (
     DC_B_MAX,
@@ -114,6 +115,7 @@ class WorkspaceReport:
         return np.asarray(LIMITS)[self.limiting]
 
 
+@accepts_states
 def workspace_margins(design: HexapodDesign, pose: object, base_pose: object | None = None) -> WorkspaceReport:
     """Margins of poses ``(..., 6)`` (optionally relative to a moved base) to every workspace limit.
 
@@ -356,6 +358,7 @@ def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
     return zero
 
 
+@accepts_states
 def check_pose(design: HexapodDesign, pose: object, base_pose: object | None = None) -> WorkspaceReport:
     """Return the margins of poses ``(..., 6)``; raise :class:`WorkspaceError` at the first violation.
 

@@ -32,6 +32,7 @@ from ..design.hexapod import HexapodDesign
 from ..errors import DesignError, InputError, InputTypeError
 from ..kinematics.inverse import LegKinematics, inverse_kinematics, refuse_zero_length
 from ..rotations import cross, matrix_from_quaternion
+from ..states import accepts_states
 from .arrays import F64, free_flyer_q, free_flyer_rows, pose_batch, tree_batch
 from .constrained_dynamics import ConstrainedDynamics
 from .sample_state import SampleState
@@ -296,6 +297,7 @@ class HexapodModel(ConstrainedDynamics):
         return out
 
     # ------------------------------------------------------------------ full state
+    @accepts_states
     def tree_state(
         self,
         pose: object,
