@@ -22,6 +22,7 @@ from hexapod_pin import (
     inverse_kinematics,
 )
 from hexapod_pin._kernels import homotopy as hk
+from hexapod_pin._kernels import homotopy_lanes as hl
 from hexapod_pin.kinematics.assembly_modes import (
     MODE_TOLERANCE,
     mode_separation,
@@ -337,3 +338,45 @@ def test_the_flags_are_the_workspace_limits(design, dietmaier):
         np.testing.assert_array_equal(m.det_sign, np.sign(np.linalg.det(Js)).astype(int))
         mixed += len(set(joints)) == 2
     assert mixed >= 1  # some case has modes on both sides of the joint limits
+
+
+def test_the_taylor_recursion_in_lanes_equals_the_reference_one_in_every_lane():
+    S = start_system()
+    rng = np.random.default_rng(3)
+    dpar = 0.3 * (rng.normal(size=(6, 7)) + 1j * rng.normal(size=(6, 7)))
+    F, J = np.empty(8, dtype=np.complex128), np.empty((8, 8, 8), dtype=np.complex128)
+    piv, rhs = np.empty((8, 8), dtype=np.int64), np.empty(8, dtype=np.complex128)
+    Zl, Vl, Pl, DPl, LUl, perm, W = hl.lane_arrays(dpar)
+    taus = rng.normal(size=8) * 0.05 + 1j * rng.normal(size=8) * 0.05
+    ref = np.zeros((8, hk.ORDER + 1, 8), dtype=np.complex128)
+    for i in range(8):  # eight paths, each at its own parameters (a start solution, polished there)
+        pc = S.par + taus[i] * dpar
+        ref[i, 0] = S.z[5 * i]
+        hk.polish(ref[i, 0], pc, S.c, 20, F)
+        hk._system(ref[i, 0], pc, S.c, F, J[i])
+        hk._lu_factor(J[i], piv[i])
+        hl.to_lanes(i, ref[i, 0], J[i], piv[i], pc, Zl, LUl, perm, Pl)
+    hl._taylor_lanes(Zl, Vl, Pl, DPl, LUl, perm, 8, W)
+    for i in range(8):
+        pc = S.par + taus[i] * dpar
+        Z = ref[i].copy()
+        hl.from_lanes(i, Zl, Z)
+        hk._taylor(ref[i], np.zeros((hk.ORDER + 1, 6, 4), dtype=np.complex128), pc, dpar, J[i], piv[i], rhs)
+        assert np.max(np.abs(Z - ref[i]) / np.abs(ref[i])) < 1e-12
+
+
+def test_the_lane_tracker_follows_the_same_paths_as_the_path_by_path_one():
+    S = start_system()
+    rng = np.random.default_rng(4)
+    par1 = S.par + 0.2 * (rng.normal(size=(6, 7)) + 0.3j * rng.normal(size=(6, 7)))
+    out = []
+    for f in (hk.track_paths, hl.track_paths):
+        ends, status, steps, rejects = (np.empty((40, 8), complex), *(np.empty(40, np.int64) for _ in range(3)))
+        f(S.z, S.par, par1, S.c, complex(S.gammas[0]), ends, status, steps, rejects, 2000, 1e-10, 1e-3)
+        out.append((ends, status, steps, rejects))
+    (e0, s0, n0, r0), (e1, s1, n1, r1) = out
+    np.testing.assert_array_equal(s1, s0)
+    np.testing.assert_array_equal(n1, n0)  # the same steps: only the rounding of the Taylor coefficients differs
+    np.testing.assert_array_equal(r1, r0)
+    ok = s0 == hk.TRACK_OK
+    assert ok.sum() >= 36 and np.max(np.abs(e1[ok] - e0[ok])) < 1e-10
