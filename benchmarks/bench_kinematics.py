@@ -112,8 +112,9 @@ def main(argv: list[str] | None = None) -> dict:
         f"{m['reference_ms_median']:.1f} ms for the reference design (28 finite); one Newton FK: "
         f"{m['newton_us_median']:.0f} us; the dense QR (293 x 362) and QZ (69 x 69) of the elimination template "
         f"(fkSGP's method) alone: {m['template_qr_qz_ms']:.1f} ms. One tracking step (CPU time): Taylor coefficients "
-        f"{m['taylor_us']:.1f} us, corrector {m['corrector_us']:.1f} us (a system and its LU: {m['system_lu_us']:.1f} "
-        f"us), Pade predictor {m['pade_us']:.2f} us. "
+        f"{m['taylor_us']:.1f} us ({m.get('taylor_lanes_us_per_path', float('nan')):.2f} us per path with 40 paths in "
+        f"lanes, as the tracker computes them), corrector {m['corrector_us']:.1f} us (a system and its LU: "
+        f"{m['system_lu_us']:.1f} us), Pade predictor {m['pade_us']:.2f} us. "
         f"Target <= {TARGET_MODES_MS:.0f} ms: {mv} ({m['generic_ms_median'] / TARGET_MODES_MS:.1f} x the target)."
     )
     result = {
@@ -140,6 +141,10 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
     from hexapod_pin._kernels import homotopy as hk
     from hexapod_pin.kinematics import study_solver as ss
 
+    try:  # the tracker with the Taylor coefficients in lanes (fourth speed round)
+        from hexapod_pin._kernels.homotopy_lanes import track_paths
+    except ImportError:  # the code before it, to time it with this script
+        track_paths = hk.track_paths
     rng = np.random.default_rng(14)
     generic = d.replace(
         base_anchors=d.base_anchors + rng.normal(0.0, 0.05, (6, 3)),
@@ -159,8 +164,8 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
         par1 = ss.leg_parameters((a - cp) / scale, (u - cu) / scale, (bg[k] / scale) ** 2)
 
         def kernel(par1=par1):
-            hk.track_paths(S.z, S.par, par1, S.c, complex(S.gammas[0]), ends, status, steps, rejects, 2000, 1e-10,
-                           ss.PREDICTOR_TARGET)  # fmt: skip
+            track_paths(S.z, S.par, par1, S.c, complex(S.gammas[0]), ends, status, steps, rejects, 2000, 1e-10,
+                        ss.PREDICTOR_TARGET)  # fmt: skip
 
         t = interleaved_times(
             {
@@ -253,7 +258,40 @@ def tracker_step_profile(calls: int = 20000) -> dict:
         t = time.process_time()
         loop(kind, S.z[3], S.par, dpar, S.c, calls)
         out[name] = 1e6 * (time.process_time() - t) / calls
+    out["taylor_lanes_us_per_path"] = _taylor_lanes_profile(S, dpar, calls // 40)
     return out
+
+
+def _taylor_lanes_profile(S, dpar: np.ndarray, calls: int) -> float:
+    """The Taylor coefficients of 40 paths at once in lanes, per path [us] (NaN before the lanes)."""
+    import time
+
+    from numba import njit
+
+    try:
+        from hexapod_pin._kernels import homotopy_lanes as hl
+    except ImportError:
+        return float("nan")
+    from hexapod_pin._kernels import homotopy as hk
+
+    @njit
+    def loop(z, par, dpar, c, n):
+        F, J, piv = np.empty(8, np.complex128), np.empty((8, 8), np.complex128), np.empty(8, np.int64)
+        Zl, Vl, Pl, DPl, LUl, perm, W = hl.lane_arrays(dpar)
+        for i in range(40):
+            hk._system(z[i], par, c, F, J)
+            hk._lu_factor(J, piv)
+            hl.to_lanes(i, z[i], J, piv, par, Zl, LUl, perm, Pl)
+        acc = 0.0
+        for _ in range(n):
+            hl._taylor_lanes(Zl, Vl, Pl, DPl, LUl, perm, 40, W)
+            acc += Zl[100]
+        return acc
+
+    loop(S.z, S.par, dpar, S.c, 2)
+    t = time.process_time()
+    loop(S.z, S.par, dpar, S.c, calls)
+    return 1e6 * (time.process_time() - t) / calls / 40
 
 
 def _tracker_step_profile_before(calls: int) -> dict:
