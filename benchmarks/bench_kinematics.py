@@ -277,14 +277,14 @@ def _taylor_lanes_profile(S, dpar: np.ndarray, calls: int) -> float:
     @njit
     def loop(z, par, dpar, c, n):
         F, J, piv = np.empty(8, np.complex128), np.empty((8, 8), np.complex128), np.empty(8, np.int64)
-        Zl, Vl, Pl, DPl, LUl, perm, W = hl.lane_arrays(dpar)
+        Zl, Vl, Pl, P0l, DPl, Tl, LUl, perm, W = hl.lane_arrays(par, dpar)
         for i in range(40):
             hk._system(z[i], par, c, F, J)
             hk._lu_factor(J, piv)
-            hl.to_lanes(i, z[i], J, piv, par, Zl, LUl, perm, Pl)
+            hl.to_lanes(i, z[i], J, piv, 0.0j, Zl, LUl, perm, Tl)
         acc = 0.0
         for _ in range(n):
-            hl._taylor_lanes(Zl, Vl, Pl, DPl, LUl, perm, 40, W)
+            hl._taylor_lanes(Zl, Vl, Pl, P0l, DPl, Tl, LUl, perm, 40, W)
             acc += Zl[100]
         return acc
 

@@ -346,7 +346,7 @@ def test_the_taylor_recursion_in_lanes_equals_the_reference_one_in_every_lane():
     dpar = 0.3 * (rng.normal(size=(6, 7)) + 1j * rng.normal(size=(6, 7)))
     F, J = np.empty(8, dtype=np.complex128), np.empty((8, 8, 8), dtype=np.complex128)
     piv, rhs = np.empty((8, 8), dtype=np.int64), np.empty(8, dtype=np.complex128)
-    Zl, Vl, Pl, DPl, LUl, perm, W = hl.lane_arrays(dpar)
+    Zl, Vl, Pl, P0l, DPl, Tl, LUl, perm, W = hl.lane_arrays(S.par, dpar)
     taus = rng.normal(size=8) * 0.05 + 1j * rng.normal(size=8) * 0.05
     ref = np.zeros((8, hk.ORDER + 1, 8), dtype=np.complex128)
     for i in range(8):  # eight paths, each at its own parameters (a start solution, polished there)
@@ -355,8 +355,8 @@ def test_the_taylor_recursion_in_lanes_equals_the_reference_one_in_every_lane():
         hk.polish(ref[i, 0], pc, S.c, 20, F)
         hk._system(ref[i, 0], pc, S.c, F, J[i])
         hk._lu_factor(J[i], piv[i])
-        hl.to_lanes(i, ref[i, 0], J[i], piv[i], pc, Zl, LUl, perm, Pl)
-    hl._taylor_lanes(Zl, Vl, Pl, DPl, LUl, perm, 8, W)
+        hl.to_lanes(i, ref[i, 0], J[i], piv[i], complex(taus[i]), Zl, LUl, perm, Tl)
+    hl._taylor_lanes(Zl, Vl, Pl, P0l, DPl, Tl, LUl, perm, 8, W)
     for i in range(8):
         pc = S.par + taus[i] * dpar
         Z = ref[i].copy()

@@ -150,15 +150,22 @@ def _sym_sum(Z, lo, hi, nl, W, row) -> None:
 
 
 @njit(cache=True, fastmath=_FAST)
-def _taylor_lanes(Z, V, P, DP, LU, perm, nl, W) -> None:
+def _taylor_lanes(Z, V, P, P0, DP, T, LU, perm, nl, W) -> None:
     """The Taylor coefficients ``Z[1..ORDER]`` of the paths in the lanes ``0..nl-1`` at once, the lanes innermost
     and each complex number as its real and imaginary parts (the axis before the lanes; one array per quantity, so
     that the compiler needs few aliasing checks to vectorise): ``Z (ORDER + 1, 8, 2, L)`` with ``Z[0]`` the current
     points, ``V (ORDER + 1, 4, 6, 2, L)`` the legs' ``v_j``, ``P, DP (7, 6, 2, L)`` the transposed parameters and
     their difference, ``LU (8, 8, 2, L)`` the factors of :func:`homotopy._lu_factor` with the row permutation
     ``perm (8, L)`` (row ``k`` of the factors is equation ``perm[k]``), ``W (16, 2, L)`` scratch. The recursion of
-    :func:`homotopy._taylor_t`."""
+    :func:`homotopy._taylor_t`. ``P`` is computed here, ``P0 + tau DP`` with each lane's ``tau`` in ``T (2, L)``
+    from the start parameters ``P0``."""
     nlu = np.uint64(nl)
+    for q in range(7):
+        for k in range(6):
+            for ln in range(nlu):
+                a, b = _cmul(T[ln], T[LANES + ln], DP[_ip(q, k, 0) + ln], DP[_ip(q, k, 1) + ln])
+                P[_ip(q, k, 0) + ln] = P0[_ip(q, k, 0) + ln] + a
+                P[_ip(q, k, 1) + ln] = P0[_ip(q, k, 1) + ln] + b
     for k in range(6):
         for ln in range(nlu):
             w = _dmul(P, k, Z, 0, ln)
@@ -257,27 +264,30 @@ def _taylor_lanes(Z, V, P, DP, LU, perm, nl, W) -> None:
 
 
 @njit(cache=True)
-def lane_arrays(dpar):
-    """The flat lane arrays of :func:`_taylor_lanes` (``Z, V, P, DP, LU, perm, W``), ``DP`` filled from the
-    parameter difference ``dpar (6, 7)`` in every lane."""
+def lane_arrays(par0, dpar):
+    """The flat lane arrays of :func:`_taylor_lanes` (``Z, V, P, P0, DP, T, LU, perm, W``), ``P0`` and ``DP``
+    filled from the start parameters ``par0 (6, 7)`` and the difference ``dpar`` in every lane."""
     Zl = np.empty((ORDER + 1) * N * 2 * LANES)
     Vl = np.empty((ORDER + 1) * 4 * 6 * 2 * LANES)
-    Pl, DPl = np.empty(7 * 6 * 2 * LANES), np.empty(7 * 6 * 2 * LANES)
+    Pl, P0l, DPl = np.empty(7 * 6 * 2 * LANES), np.empty(7 * 6 * 2 * LANES), np.empty(7 * 6 * 2 * LANES)
     for q in range(7):
         for k in range(6):
             for ln in range(LANES):
+                P0l[_ip(q, k, 0) + ln] = par0[k, q].real
+                P0l[_ip(q, k, 1) + ln] = par0[k, q].imag
                 DPl[_ip(q, k, 0) + ln] = dpar[k, q].real
                 DPl[_ip(q, k, 1) + ln] = dpar[k, q].imag
     LUl = np.empty(N * N * 2 * LANES)
     perm = np.empty(N * LANES, dtype=np.int64)
     W = np.empty(16 * 2 * LANES)
-    return Zl, Vl, Pl, DPl, LUl, perm, W
+    Tl = np.empty(2 * LANES)
+    return Zl, Vl, Pl, P0l, DPl, Tl, LUl, perm, W
 
 
 @njit(cache=True)
-def to_lanes(i, z, J, piv, pc, Zl, LUl, perm, Pl) -> None:
-    """Lane ``i`` from a path's point ``z (8,)``, the factors ``J, piv`` of :func:`homotopy._lu_factor` (the row
-    swaps as one permutation) and its parameters ``pc (6, 7)``."""
+def to_lanes(i, z, J, piv, tau, Zl, LUl, perm, Tl) -> None:
+    """Lane ``i`` from a path's point ``z (8,)`` at ``tau`` (its parameters ``par0 + tau dpar``), the factors
+    ``J, piv`` of :func:`homotopy._lu_factor` (the row swaps as one permutation)."""
     for m in range(N):
         Zl[_iz(0, m, 0) + i] = z[m].real
         Zl[_iz(0, m, 1) + i] = z[m].imag
@@ -288,10 +298,8 @@ def to_lanes(i, z, J, piv, pc, Zl, LUl, perm, Pl) -> None:
     for m in range(N):
         r = piv[m]
         perm[m * LANES + i], perm[r * LANES + i] = perm[r * LANES + i], perm[m * LANES + i]
-    for q in range(7):
-        for k in range(6):
-            Pl[_ip(q, k, 0) + i] = pc[k, q].real
-            Pl[_ip(q, k, 1) + i] = pc[k, q].imag
+    Tl[i] = tau.real
+    Tl[LANES + i] = tau.imag
 
 
 @njit(cache=True)
@@ -332,7 +340,7 @@ def _track_group(starts, par0, par1, c, gamma, ends, status, steps, rejects, max
     live = np.zeros(n, dtype=np.bool_)
     fresh = np.ones(n, dtype=np.bool_)
     turns = np.zeros(n, dtype=np.int64)
-    Zl, Vl, Pl, DPl, LUl, perm, W = lane_arrays(dpar)
+    Zl, Vl, Pl, P0l, DPl, Tl, LUl, perm, W = lane_arrays(par0, dpar)
     idx = np.empty(n, dtype=np.int64)
     for p in range(n):
         status[p] = TRACK_MAX_STEPS
@@ -350,10 +358,9 @@ def _track_group(starts, par0, par1, c, gamma, ends, status, steps, rejects, max
                 nl += 1
         for i in range(nl):
             p = idx[i]
-            _params(par0, dpar, tau_c[p], pc)
-            to_lanes(i, Zs[p, 0], Js[p], pivs[p], pc, Zl, LUl, perm, Pl)
+            to_lanes(i, Zs[p, 0], Js[p], pivs[p], tau_c[p], Zl, LUl, perm, Tl)
         if nl > 0:
-            _taylor_lanes(Zl, Vl, Pl, DPl, LUl, perm, nl, W)
+            _taylor_lanes(Zl, Vl, Pl, P0l, DPl, Tl, LUl, perm, nl, W)
         for i in range(nl):
             p = idx[i]
             from_lanes(i, Zl, Zs[p])
