@@ -3,10 +3,13 @@
 :func:`track_paths` is :func:`hexapod_pin._kernels.homotopy.track_paths` (the same predictor, corrector, step
 control and endgame, path by path) with the paths advanced in turns: in each turn every path that accepted its last
 step gets its Taylor coefficients, all in one call (:func:`_taylor_lanes`), then every live path takes one step.
-The recursion runs on split real and imaginary arrays with the paths innermost, which the compiler vectorises (four
-doubles per operation), where the complex arithmetic of one path at a time runs at the scalar rate. The
-arithmetic is that of :func:`hexapod_pin._kernels.homotopy._taylor_t` in another order (the same up to rounding;
-a test holds the two equal to 1e-12).
+The recursion runs on split real and imaginary parts with the paths innermost, which the compiler vectorises (four
+doubles per operation), where the complex arithmetic of one path at a time runs at the scalar rate. Three things
+make it vectorise: one flat array per quantity (few aliasing checks), offsets that are compile-time constants
+(:data:`LANES`, so that the parts of one array are provably apart) and unsigned indices (numba adds no
+negative-index wraparound, which hides the access pattern). The arithmetic is that of
+:func:`hexapod_pin._kernels.homotopy._taylor` in another order, so the coefficients agree to rounding (a test: to
+1e-12) and the paths take the same steps (a test: the same step counts and endpoints to 1e-10).
 """
 
 from __future__ import annotations
