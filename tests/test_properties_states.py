@@ -7,7 +7,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given
-from hypothesis import strategies as st
 from properties.outcome import PROPS, check_outcome
 from properties.prebuilt import INTERNAL, MODEL
 from properties.specs import covers
@@ -67,17 +66,32 @@ def test_states_give_what_the_arrays_give(p, V, A, z, Vb, Ab) -> None:
     _same(hp.inverse_dynamics(MODEL, P, hp.BaseState()), hp.inverse_dynamics(MODEL, p, V, A))
 
 
-@covers("PlatformState", "BaseState")
+@covers("PlatformState")
 @PROPS
 @given(
     pose=arrays(_POSE, (6,)),
     twist=arrays(_VEC, (6,), none_ok=True),
     acceleration=arrays(_VEC, (6,), none_ok=True),
-    kind=st.sampled_from([hp.PlatformState, hp.BaseState]),
 )
-def test_state_fields_are_checked(pose, twist, acceleration, kind) -> None:
-    """Hostile fields (NaN, inf, complex, text, wrong shapes, 10**400) are refused naming the field; accepted ones
-    are float arrays of one shape, zeros where not given."""
+def test_platform_state_fields_are_checked(pose, twist, acceleration) -> None:
+    """Hostile fields (NaN, inf, complex, text, wrong shapes, 10**400, a missing pose) are refused naming the field;
+    accepted ones are float arrays of one shape, zeros where not given."""
+    _check_state(hp.PlatformState, pose, twist, acceleration)
+
+
+@covers("BaseState")
+@PROPS
+@given(
+    pose=arrays(_BASE, (6,), none_ok=True),
+    twist=arrays(_VEC, (6,), none_ok=True),
+    acceleration=arrays(_VEC, (6,), none_ok=True),
+)
+def test_base_state_fields_are_checked(pose, twist, acceleration) -> None:
+    """The same for the base, whose pose may be left out too (the base at {I})."""
+    _check_state(hp.BaseState, pose, twist, acceleration)
+
+
+def _check_state(kind, pose, twist, acceleration) -> None:
     s = check_outcome(kind, pose, twist, acceleration)
     if s is not None:
         assert s.pose.shape[-1:] == (6,) and s.twist.shape == s.pose.shape == s.acceleration.shape
