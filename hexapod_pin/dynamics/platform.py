@@ -41,15 +41,9 @@ from .._kernels.tree import _views, tree_state_poses
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError, SingularityError
 from ..kinematics.inverse import design_constants, refuse_zero_length
+from ..kinematics.margins import FAST_MARGIN_GUARD, WM_MARGIN, WM_SIZE, margins_batch
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
-from ..kinematics.workspace import (
-    FAST_MARGIN_GUARD,
-    WM_MARGIN,
-    WM_SIZE,
-    check_pose,
-    margins_batch,
-    require_in_workspace_checked,
-)
+from ..kinematics.workspace import check_pose, require_in_workspace_checked
 from ..model.arrays import pose_batch
 from ..model.hexapod_model import HexapodModel
 from ..model.sample_state import SampleState

@@ -30,8 +30,9 @@ from ..errors import AssemblyModeError, ConvergenceError, InputError, Singularit
 from ..rotations import CARDAN_SINGULAR_COS, cardan_angles, rotation_matrix
 from .assembly_modes import nearest_other_mode
 from .inverse import DC_INV_L, design_constants, legs_kernel
+from .margins import condition_number6
 from .singularity import PARALLEL_SINGULAR_COND
-from .workspace import check_leg_lengths_checked, condition_number6, require_in_workspace_checked
+from .workspace import check_leg_lengths_checked, require_in_workspace_checked
 
 #: Default residual tolerance on the leg lengths [m]; about 1e4 ulp of a 1 m leg, far below any sensor.
 FK_TOLERANCE = 1e-12
