@@ -20,7 +20,8 @@ from .control.controllers import (
 from .control.sensors import ImuSensors, PredictiveSensors
 from .design.files import load_design, save_design
 from .design.hexapod import HexapodDesign, RigidBody
-from .dynamics.platform import DynamicsResult, forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics
+from .dynamics.platform import forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics
+from .dynamics.result import DynamicsResult
 from .errors import (
     AssemblyModeError,
     ConvergenceError,

@@ -38,7 +38,8 @@ from .._kernels.control import pd_command
 from .._kernels.projections import add_body_velocity_terms, servo_moments_from_tree
 from .._kernels.tree import rotation_from_cardan, tree_state_poses
 from ..design.hexapod import MAX_NAME_LENGTH, HexapodDesign, RigidBody
-from ..dynamics.platform import DynamicsResult, platform_dynamics
+from ..dynamics.platform import platform_dynamics
+from ..dynamics.result import DynamicsResult
 from ..dynamics.sample_dynamics import SampleDynamics
 from ..errors import InputError, InputTypeError
 from ..model.hexapod_model import HexapodModel

@@ -4,5 +4,6 @@
 The names of the former module ``hexapod_pin.dynamics`` are importable from here as before.
 """
 
-from .platform import DynamicsResult, forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics  # noqa: F401
+from .platform import forward_dynamics, inverse_dynamics, mass_matrix, platform_dynamics  # noqa: F401
+from .result import DynamicsResult  # noqa: F401
 from .sample_dynamics import SampleDynamics  # noqa: F401  (the former module's names)

@@ -8,7 +8,7 @@ import pinocchio as pin
 
 from .._kernels.projections import platform_terms, project
 from ..model.hexapod_model import HexapodModel
-from .platform import _gravity_shortcut
+from .result import _gravity_shortcut
 
 
 class SampleDynamics:
