@@ -277,13 +277,15 @@ def test_no_module_touches_another_modules_private_names():
     assert not bad, "\n".join(f"{f}: {', '.join(u)}" for f, u in bad.items())
 
 
-#: The packed buffers of the compiled kernels (``hexapod_pin._kernels.layout``).
-_BUFFERS = {"cf", "ci", "ws", "rk"}
+#: The packed buffers of the compiled kernels (``hexapod_pin._kernels.layout``; ``dc``: the kinematics' design
+#: constants, ``hexapod_pin.kinematics.inverse.design_constants``).
+_BUFFERS = {"cf", "ci", "ws", "rk", "dc"}
 
 
 def test_no_index_arithmetic_on_the_kernels_buffers_outside_the_kernels():
-    """Issue 12: outside ``_kernels/`` no module indexes a packed buffer by a number; the offsets have names in
-    ``_kernels/layout.py``."""
+    """Issue 12: outside ``_kernels/`` no module indexes a packed buffer by a number: the offsets have names
+    (``_kernels/layout.py``; the design constants' ``DC_*``), and only a component within a block (``dc[j + 2]``)
+    is a literal."""
     bad = []
     for p in sorted(PACKAGE.rglob("*.py")):
         if "_kernels" in p.parts:
@@ -291,7 +293,11 @@ def test_no_index_arithmetic_on_the_kernels_buffers_outside_the_kernels():
         for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
             if isinstance(node, ast.Subscript):
                 target = node.value.attr if isinstance(node.value, ast.Attribute) else getattr(node.value, "id", "")
-                numbers = [n for n in ast.walk(node.slice) if isinstance(n, ast.Constant) and isinstance(n.value, int)]
-                if target in _BUFFERS and numbers:
+                numbers = [
+                    n.value for n in ast.walk(node.slice) if isinstance(n, ast.Constant) and type(n.value) is int
+                ]
+                names = [n for n in ast.walk(node.slice) if isinstance(n, ast.Name)]
+                # an offset is a name; a small literal is a component within a block (``dc[j + 2]``, the z of a leg)
+                if target in _BUFFERS and numbers and (not names or max(numbers) > 8):
                     bad.append(f"{p.relative_to(PACKAGE)}:{node.lineno}: {ast.unparse(node)}")
     assert not bad, "\n".join(bad)

@@ -29,7 +29,7 @@ from ..design.hexapod import HexapodDesign
 from ..errors import AssemblyModeError, ConvergenceError, InputError, SingularityError, WorkspaceError
 from ..rotations import CARDAN_SINGULAR_COS, cardan_angles, rotation_matrix
 from .assembly_modes import nearest_other_mode
-from .inverse import DC_INV_L, design_constants, legs_kernel
+from .inverse import DC_BASE_ANCHORS, DC_INV_L, DC_PLATFORM_ANCHORS, design_constants, legs_kernel
 from .margins import condition_number6
 from .singularity import PARALLEL_SINGULAR_COND
 from .workspace import check_leg_lengths_checked, require_in_workspace_checked
@@ -299,7 +299,7 @@ def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, ma
     """
     bl, J, Js, LU = np.empty(6), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
     r, step, piv, W = np.empty(6), np.empty(6), np.empty(6, dtype=np.int64), np.empty((6, 6))
-    anchors, inv_L = dc[0:18].reshape((6, 3)), dc[DC_INV_L]
+    anchors, inv_L = dc[DC_PLATFORM_ANCHORS:DC_BASE_ANCHORS].reshape((6, 3)), dc[DC_INV_L]
     t = pose[:, :3]
     outcome = 0
     for k in range(b.shape[0]):

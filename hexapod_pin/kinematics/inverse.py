@@ -167,6 +167,7 @@ _IK_TH, _IK_SPH, _IK_RM, _IK_RB, _IK_SIZE = 120, 132, 138, 147, 156
 
 #: Packed design constants of the compiled kernels (:func:`design_constants`), float: platform anchors (18), base
 #: anchors (18), R_BU (54), spherical axes (18), then the scalars at these offsets.
+DC_PLATFORM_ANCHORS, DC_BASE_ANCHORS, DC_U_JOINT_ROTATIONS, DC_SPHERICAL_AXES = 0, 18, 36, 90  # (6, 3), (6, 3, 3)
 DC_B_MIN, DC_B_MAX, DC_U_LIMIT, DC_S_LIMIT, DC_INV_L, DC_C_MAX = 108, 109, 110, 111, 112, 113
 DC_RADIUS, DC_EXCLUSION, DC_PLATES, DC_CLEAR_MIN, DC_HALF_DIAMETER, DC_PITCH = 114, 115, 116, 122, 123, 124
 DC_SIZE = 125
@@ -214,14 +215,15 @@ def leg_values(pose, base_pose, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, 
     zero = False
     for i in range(6):
         for k in range(3):
-            r[i, k] = R[k, 0] * dc[3 * i] + R[k, 1] * dc[3 * i + 1] + R[k, 2] * dc[3 * i + 2]
+            j = DC_PLATFORM_ANCHORS + 3 * i
+            r[i, k] = R[k, 0] * dc[j] + R[k, 1] * dc[j + 1] + R[k, 2] * dc[j + 2]
             o[i, k] = pose[k] + r[i, k]
             if has_base:
-                j = 18 + 3 * i
+                j = DC_BASE_ANCHORS + 3 * i
                 rho[i, k] = R_B[k, 0] * dc[j] + R_B[k, 1] * dc[j + 1] + R_B[k, 2] * dc[j + 2]
                 u[i, k] = base_pose[k] + rho[i, k]
             else:
-                rho[i, k] = dc[18 + 3 * i + k]
+                rho[i, k] = dc[DC_BASE_ANCHORS + 3 * i + k]
                 u[i, k] = rho[i, k]
             bvec[i, k] = o[i, k] - u[i, k]
         bi = math.sqrt(bvec[i, 0] * bvec[i, 0] + bvec[i, 1] * bvec[i, 1] + bvec[i, 2] * bvec[i, 2])
@@ -238,7 +240,7 @@ def leg_values(pose, base_pose, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, 
             f2 = R_B[0, 2] * e0 + R_B[1, 2] * e1 + R_B[2, 2] * e2
         else:
             f0, f1, f2 = e0, e1, e2
-        j = 36 + 9 * i  # R_BU[i] row-major
+        j = DC_U_JOINT_ROTATIONS + 9 * i  # R_BU[i] row-major
         g0 = dc[j] * f0 + dc[j + 3] * f1 + dc[j + 6] * f2
         g1 = dc[j + 1] * f0 + dc[j + 4] * f1 + dc[j + 7] * f2
         g2 = dc[j + 2] * f0 + dc[j + 5] * f1 + dc[j + 8] * f2
@@ -248,7 +250,7 @@ def leg_values(pose, base_pose, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, 
         m0 = R[0, 0] * e0 + R[1, 0] * e1 + R[2, 0] * e2
         m1 = R[0, 1] * e0 + R[1, 1] * e1 + R[2, 1] * e2
         m2 = R[0, 2] * e0 + R[1, 2] * e1 + R[2, 2] * e2
-        j = 90 + 3 * i
+        j = DC_SPHERICAL_AXES + 3 * i
         a0, a1, a2 = dc[j], dc[j + 1], dc[j + 2]
         c0, c1, c2 = m1 * a2 - m2 * a1, m2 * a0 - m0 * a2, m0 * a1 - m1 * a0
         sph[i] = math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), m0 * a0 + m1 * a1 + m2 * a2)

@@ -14,14 +14,17 @@ from .interference import joint_centres
 from .inverse import (
     DC_B_MAX,
     DC_B_MIN,
+    DC_BASE_ANCHORS,
     DC_C_MAX,
     DC_CLEAR_MIN,
     DC_EXCLUSION,
     DC_HALF_DIAMETER,
     DC_INV_L,
     DC_PLATES,
+    DC_PLATFORM_ANCHORS,
     DC_RADIUS,
     DC_S_LIMIT,
+    DC_U_JOINT_ROTATIONS,
     DC_U_LIMIT,
     leg_values,
 )
@@ -141,7 +144,8 @@ def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
     partner = np.empty(6, dtype=np.int64)
     s1, s2, s3 = np.empty(3), np.empty(3), np.empty(3)
     zero_base = np.zeros(6)
-    anchors, base_anchors = dc[0:18].reshape((6, 3)), dc[18:36].reshape((6, 3))
+    anchors = dc[DC_PLATFORM_ANCHORS:DC_BASE_ANCHORS].reshape((6, 3))
+    base_anchors = dc[DC_BASE_ANCHORS:DC_U_JOINT_ROTATIONS].reshape((6, 3))
     plates = dc[DC_PLATES : DC_PLATES + 6].reshape((2, 3))
     b_min, b_max, u_limit, s_limit = dc[DC_B_MIN], dc[DC_B_MAX], dc[DC_U_LIMIT], dc[DC_S_LIMIT]
     inv_L, c_max, radius, exclusion = dc[DC_INV_L], dc[DC_C_MAX], dc[DC_RADIUS], dc[DC_EXCLUSION]
