@@ -141,10 +141,13 @@ def assembly_modes_row(d: HexapodDesign, repeats: int, instances: int = 10) -> d
     from hexapod_pin._kernels import homotopy as hk
     from hexapod_pin.kinematics import study_solver as ss
 
-    try:  # the tracker with the Taylor coefficients in lanes (fourth speed round)
-        from hexapod_pin._kernels.homotopy_lanes import track_paths
-    except ImportError:  # the code before it, to time it with this script
-        track_paths = hk.track_paths
+    try:  # the tracker with the corrector in lanes too (fifth speed round)
+        from hexapod_pin._kernels.homotopy_newton_lanes import track_paths
+    except ImportError:
+        try:  # the tracker with the Taylor coefficients in lanes (fourth speed round)
+            from hexapod_pin._kernels.homotopy_lanes import track_paths
+        except ImportError:  # the code before it, to time it with this script
+            track_paths = hk.track_paths
     rng = np.random.default_rng(14)
     generic = d.replace(
         base_anchors=d.base_anchors + rng.normal(0.0, 0.05, (6, 3)),

@@ -23,6 +23,7 @@ from hexapod_pin import (
 )
 from hexapod_pin._kernels import homotopy as hk
 from hexapod_pin._kernels import homotopy_lanes as hl
+from hexapod_pin._kernels import homotopy_newton_lanes as hn
 from hexapod_pin.kinematics.assembly_modes import (
     MODE_TOLERANCE,
     mode_separation,
@@ -365,18 +366,67 @@ def test_the_taylor_recursion_in_lanes_equals_the_reference_one_in_every_lane():
         assert np.max(np.abs(Z - ref[i]) / np.abs(ref[i])) < 1e-12
 
 
+def test_the_corrector_in_lanes_equals_the_scalar_one_in_every_lane():
+    S = start_system()
+    rng = np.random.default_rng(5)
+    dpar = 0.3 * (rng.normal(size=(6, 7)) + 1j * rng.normal(size=(6, 7)))
+    L, n = hl.LANES, 8
+    _, _, _, P0l, DPl, _, LUl, perm, _ = hl.lane_arrays(S.par, dpar)
+    Zp, dz, A, P1 = np.zeros(16 * L), np.zeros(16 * L), np.zeros(8 * 9 * 2 * L), np.zeros(7 * 6 * 2 * L)
+    permw, piv_l = np.zeros(8 * L, dtype=np.int64), np.zeros(L, dtype=np.int64)
+    zn, live, res, act, first, prev, nd, commit, best, bad = np.zeros((10, L))
+    T1 = np.zeros(2 * L)
+    F, J, piv = np.empty(8, dtype=np.complex128), np.empty((n, 8, 8), dtype=np.complex128), np.empty((n, 8), np.int64)
+    rhs, dzs = np.empty(8, dtype=np.complex128), np.empty(8, dtype=np.complex128)
+    taus = 0.02 * (rng.normal(size=n) + 1j * rng.normal(size=n))
+    sizes = [1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 3e-3, 1e-2, 0.3]  # from converging at once to rejected
+    zs, ref = np.empty((n, 8), dtype=np.complex128), np.empty(n)
+    for i in range(n):
+        pc = S.par + taus[i] * dpar
+        z = S.z[3 * i].copy()
+        hk.polish(z, pc, S.c, 20, F)
+        zs[i] = z + sizes[i] * (1.0 + np.linalg.norm(z)) * (rng.normal(size=8) + 1j * rng.normal(size=8)) / 4.0
+        for m in range(8):
+            Zp[2 * m * L + i], Zp[(2 * m + 1) * L + i] = zs[i, m].real, zs[i, m].imag
+        T1[i], T1[L + i] = taus[i].real, taus[i].imag
+        zn[i] = 1.0 + np.linalg.norm(zs[i])
+        live[i] = 1.0
+        ref[i] = hk._correct(zs[i], pc, S.c, F, J[i], piv[i], rhs, dzs, zn[i])
+    hn._params_lanes(P0l, DPl, T1, P1, n)
+    hn._correct_lanes(Zp, P1, S.c, zn, live, A, permw, dz, LUl, perm, res, act, first, prev, nd, commit, best,
+                      piv_l, bad, n)  # fmt: skip
+    assert np.sum(ref[:n] >= 0.0) >= 5 and np.sum(ref[:n] < 0.0) >= 1  # accepted and rejected lanes
+    for i in range(n):
+        assert (res[i] >= 0.0) == (ref[i] >= 0.0)
+        if ref[i] < 0.0:
+            continue
+        # the first correction (relative to 1 + |z|), to 1e-12 of itself or 1e-15 of the point (the residual's
+        # cancellation bounds a tiny correction's relative accuracy)
+        assert abs(res[i] - ref[i]) <= max(1e-12 * ref[i], 1e-15)
+        z = np.array([complex(Zp[2 * m * L + i], Zp[(2 * m + 1) * L + i]) for m in range(8)])
+        assert np.max(np.abs(z - zs[i])) <= 1e-12 * (1.0 + np.linalg.norm(zs[i]))
+        lu = np.array([[complex(LUl[(16 * r + 2 * q) * L + i], LUl[(16 * r + 2 * q + 1) * L + i]) for q in range(8)]
+                       for r in range(8)])  # fmt: skip
+        assert np.max(np.abs(lu - J[i])) <= 1e-12 * np.max(np.abs(J[i]))
+        rows = list(range(8))
+        for k in range(8):
+            rows[k], rows[piv[i, k]] = rows[piv[i, k]], rows[k]
+        np.testing.assert_array_equal(perm.reshape(8, L)[:, i], rows)
+
+
 def test_the_lane_tracker_follows_the_same_paths_as_the_path_by_path_one():
     S = start_system()
     rng = np.random.default_rng(4)
     par1 = S.par + 0.2 * (rng.normal(size=(6, 7)) + 0.3j * rng.normal(size=(6, 7)))
     out = []
-    for f in (hk.track_paths, hl.track_paths):
+    for f in (hk.track_paths, hl.track_paths, hn.track_paths):
         ends, status, steps, rejects = (np.empty((40, 8), complex), *(np.empty(40, np.int64) for _ in range(3)))
         f(S.z, S.par, par1, S.c, complex(S.gammas[0]), ends, status, steps, rejects, 2000, 1e-10, 1e-3)
         out.append((ends, status, steps, rejects))
-    (e0, s0, n0, r0), (e1, s1, n1, r1) = out
-    np.testing.assert_array_equal(s1, s0)
-    np.testing.assert_array_equal(n1, n0)  # the same steps: only the rounding of the Taylor coefficients differs
-    np.testing.assert_array_equal(r1, r0)
-    ok = s0 == hk.TRACK_OK
-    assert ok.sum() >= 36 and np.max(np.abs(e1[ok] - e0[ok])) < 1e-10
+    e0, s0, n0, r0 = out[0]
+    for e1, s1, n1, r1 in out[1:]:  # the Taylor coefficients in lanes; the corrector in lanes too
+        np.testing.assert_array_equal(s1, s0)
+        np.testing.assert_array_equal(n1, n0)  # the same steps: only the rounding differs
+        np.testing.assert_array_equal(r1, r0)
+        ok = s0 == hk.TRACK_OK
+        assert ok.sum() >= 36 and np.max(np.abs(e1[ok] - e0[ok])) < 1e-10

@@ -17,7 +17,7 @@ import numpy as np
 
 from .._kernels import homotopy as hk
 from .._kernels import homotopy_endpoints as he
-from .._kernels import homotopy_lanes as hl
+from .._kernels import homotopy_newton_lanes as hn
 from .._kernels.homotopy_rk4 import track_paths_rk4
 from ..errors import DesignError
 
@@ -185,7 +185,7 @@ def _track(
     n = starts.shape[0]
     ends = np.empty((n, 8), dtype=np.complex128)
     status, steps, rejects = (np.empty(n, dtype=np.int64) for _ in range(3))
-    f = track_paths_rk4 if rk4 else hl.track_paths
+    f = track_paths_rk4 if rk4 else hn.track_paths
     tol = PREDICTOR_TARGET * (1e-2 if tight else 1.0)
     f(np.ascontiguousarray(starts), par0, par1, c, complex(gamma), ends, status, steps, rejects, 2000, 1e-10, tol)
     return ends, status, steps
