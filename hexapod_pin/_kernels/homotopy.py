@@ -18,9 +18,10 @@ the gamma trick ``tau(t) = gamma t / (1 + (gamma - 1) t)`` (an arc in the comple
 predictor (per component ``[ORDER - 1 / 1]``, from the Taylor coefficients of order :data:`ORDER` in ``tau``, all
 from one LU), a Newton corrector, step control from the first correction, and a Newton endgame at ``t = 1``
 (:func:`track_paths`). All arithmetic is complex128; the
-8 x 8 systems use an LU with partial pivoting. The solver tracks with :mod:`hexapod_pin._kernels.homotopy_lanes`
-(this tracker with the Taylor coefficients of all paths computed at once, vectorised over the paths); this one is
-the reference. The RK4 tracker of the cross-check is in :mod:`hexapod_pin._kernels.homotopy_rk4`.
+8 x 8 systems use an LU with partial pivoting. The solver tracks with
+:mod:`hexapod_pin._kernels.homotopy_newton_lanes` (this tracker with the Taylor coefficients, the predictor and the
+corrector of all paths computed at once, vectorised over the paths); this one is the reference. The RK4 tracker of
+the cross-check is in :mod:`hexapod_pin._kernels.homotopy_rk4`.
 """
 
 from __future__ import annotations

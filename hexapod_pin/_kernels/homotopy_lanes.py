@@ -9,7 +9,9 @@ make it vectorise: one flat array per quantity (few aliasing checks), offsets th
 (:data:`LANES`, so that the parts of one array are provably apart) and unsigned indices (numba adds no
 negative-index wraparound, which hides the access pattern). The arithmetic is that of
 :func:`hexapod_pin._kernels.homotopy._taylor` in another order, so the coefficients agree to rounding (a test: to
-1e-12) and the paths take the same steps (a test: the same step counts and endpoints to 1e-10).
+1e-12) and the paths take the same steps (a test: the same step counts and endpoints to 1e-10). The solver tracks
+with :mod:`hexapod_pin._kernels.homotopy_newton_lanes` (the corrector in lanes too, each path kept in its lane),
+which uses :func:`_taylor_lanes`.
 """
 
 from __future__ import annotations
