@@ -107,3 +107,20 @@ def test_a_completed_study_reports_its_simulated_time(isolation_run):
     assert metrics["completed"] is True and metrics["stopped"] is None
     assert metrics["simulated_time_s"] == pytest.approx(config.duration)
     assert metrics["real_time_factor"] == pytest.approx(metrics["simulated_time_s"] / metrics["wall_time_s"])
+
+
+def test_the_ladders_recorded_commands_reproduce_its_runs():
+    """Every rung's recorded command, through the study command's own parser and defaults, gives the ladder's
+    configuration of that run (study 2's 10 s included: the command's default is 15 s). The legs' clamp applies to
+    study 1 only, so it is not compared for study 2."""
+    import dataclasses
+
+    from hexapod_pin.studies.command import _config_from_args, build_parser
+    from hexapod_pin.studies.ladder import RUNGS, _command, _configs
+
+    for name, study, config in _configs(RUNGS, None, None):
+        argv = _command(study, config).split()[3:]  # after "python -m hexapod_pin.studies"
+        got = dataclasses.asdict(_config_from_args(build_parser().parse_args(argv), study))
+        if study == "tracking":
+            got.pop("clamp_until"), config.pop("clamp_until")
+        assert got == config, (name, study, argv)

@@ -70,9 +70,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     return run_entry(lambda: run_command(argv))
 
 
-def run_command(argv: Sequence[str] | None) -> int:
-    """The command itself, without :func:`main`'s handling of Ctrl-C and package errors (the ``hexapod-pin``
-    subcommands call it inside their own)."""
+def build_parser() -> ArgumentParser:
+    """The command's argument parser (the ladder's recorded commands are checked against it)."""
     ap = ArgumentParser(
         prog="python -m hexapod_pin.studies",
         description=__doc__.split("\n\n")[0],
@@ -94,7 +93,13 @@ def run_command(argv: Sequence[str] | None) -> int:
     ap.add_argument("--predict", action="store_true", default=None, help="one-sample-ahead prediction")
     ap.add_argument("--saturation", action="store_true", default=None, help="clip at the motor's peak torque")
     ap.add_argument("--quiet", action="store_true")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def run_command(argv: Sequence[str] | None) -> int:
+    """The command itself, without :func:`main`'s handling of Ctrl-C and package errors (the ``hexapod-pin``
+    subcommands call it inside their own)."""
+    args = build_parser().parse_args(argv)
     design = load_design(args.design) if args.design else HexapodDesign.default()
     out = args.out or Path("out") / args.study
     check_replaceable(out)  # before the run: a folder of foreign files is refused now, not after minutes

@@ -85,7 +85,7 @@ def _command(study: str, c: dict) -> str:
         ("duration", "--duration"),
         ("seed", "--seed"),
     ):
-        if c[key] != defaults[key] and not (key == "duration" and c[key] == STUDY_DEFAULTS[study]["duration"]):
+        if c[key] != defaults[key]:  # the command's own defaults: study 2's 10 s is --duration 10.0
             parts.append(f"{flag} {c[key]}")
     for key, flag in (("predict", "--predict"), ("saturation", "--saturation")):
         if c[key]:
