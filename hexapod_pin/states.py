@@ -102,6 +102,8 @@ def accepts_states(fn: F) -> F:
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        if len(args) == at and type(kwargs.get("pose")) is PlatformState:  # the state by keyword: pose=...
+            args = (*args, kwargs.pop("pose"))
         if len(args) <= at or type(args[at]) is not PlatformState:
             if "base" not in kwargs:
                 return fn(*args, **kwargs)

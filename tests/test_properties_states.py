@@ -64,6 +64,7 @@ def test_states_give_what_the_arrays_give(p, V, A, z, Vb, Ab) -> None:
     # the base state by keyword, and a base at rest the same as none
     _same(hp.inverse_dynamics(MODEL, P, base=B), hp.inverse_dynamics(MODEL, p, V, A, z, Vb, Ab))
     _same(hp.inverse_dynamics(MODEL, P, hp.BaseState()), hp.inverse_dynamics(MODEL, p, V, A))
+    _same(hp.inverse_dynamics(MODEL, pose=P, base=B), hp.inverse_dynamics(MODEL, p, V, A, z, Vb, Ab))
 
 
 @covers("PlatformState")

@@ -14,6 +14,8 @@ from ..errors import SingularityError
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
 from ..model.hexapod_model import HexapodModel
 
+_OBJECT_NEW, _OBJECT_SETATTR = object.__new__, object.__setattr__
+
 
 @dataclass(frozen=True)
 class DynamicsResult:
@@ -126,6 +128,3 @@ def _accelerations(M, M_B, G, g, J_p, tau, pitch, A_B, moving, out) -> bool:
             return False
         lu_solve6(LU, piv, rhs, out[k])
     return True
-
-
-_OBJECT_NEW, _OBJECT_SETATTR = object.__new__, object.__setattr__

@@ -172,7 +172,7 @@ class _Batch:
         self.ta = [self.ws[b, w.a] for b in range(B)]
         self.M_t, self.h_t = np.zeros((B, m.nv, m.nv)), np.zeros((B, m.nv))
         # rneaInParallel's inputs and output are (n, B) Fortran-ordered: the transposes of these (B, n) rows
-        self.pool = pin.ModelPool(m.model, 1) if RNEA_IN_PARALLEL else None
+        self.pool = m.model_pool(1) if RNEA_IN_PARALLEL else None
         self.q_rows, self.v_rows, self.a_rows = np.zeros((B, m.nq)), np.zeros((B, m.nv)), np.zeros((B, m.nv))
         self.out: list[SimulationResult | DropOut | None] = [None] * B
         self.active = np.arange(B, dtype=np.int64)
