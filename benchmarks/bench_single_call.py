@@ -5,8 +5,10 @@ Run: ``python benchmarks/bench_single_call.py [--rounds 200] [--inner 20] [--qui
 Every round calls each function ``--inner`` times in a row (a warm call, as in a loop over samples) and records
 the mean of those calls; the functions take turns round by round, so that a load change on the shared machine hits
 them alike. The ratios are the medians of the rounds' ratios to ``pin.rnea`` and to ``pin.crba + pin.rnea`` of the
-same round, on the same model (the default ``HexapodModel``: mimic spindles, moving base; ``crba`` in the model's
+same round, on the same model (the default ``HexapodModel``: helical spindles, moving base; ``crba`` in the model's
 faster convention, :attr:`~hexapod_pin.model.HexapodModel.crba_convention`; both at the tree state of the pose).
+The three dynamics calls are also timed on the URDF's mimic model (``spindle="mimic"``, the default before the one
+spindle default), against that model's own ``crba + rnea``, in the same rounds.
 
 Targets (issue 12, section 5): ``inverse_dynamics``, ``forward_dynamics`` and ``mass_matrix`` <= 3 x
 (``crba + rnea``); ``inverse_kinematics`` <= 4 x ``rnea``; ``forward_kinematics`` from a nearby guess <= 8 x
@@ -47,6 +49,8 @@ TARGETS = {
     "forward_kinematics": ("rnea", 8.0),
     "check_pose": ("rnea", 4.0),
 }
+#: The calls also timed on the mimic model (with its ``rnea`` and ``crba``).
+MIMIC_ROWS = ("rnea", "crba", "inverse_dynamics", "forward_dynamics", "mass_matrix")
 #: Target for ``python -m hexapod_pin`` with an empty numba cache [s].
 TARGET_FIRST_RUN_S = 10.0
 
@@ -144,6 +148,8 @@ def main(argv: list[str] | None = None) -> dict:
     design = HexapodDesign.default()
     hm = HexapodModel(design)
     funcs = calls(design, hm)
+    mimic = HexapodModel(design, spindle="mimic")
+    funcs.update({f"mimic_{k}": v for k, v in calls(design, mimic).items() if k in MIMIC_ROWS})
     if args.baseline is not None:
         import importlib
 
@@ -191,7 +197,22 @@ def main(argv: list[str] | None = None) -> dict:
             f"| `{r['call']}` | {before}{r['us']:.1f} | {r['ratio_rnea']:.1f} | {r['ratio_crba_rnea']:.1f} "
             f"| <= {r['target']:g} x {r['against']} | {'met' if r['met'] else 'missed'} |"
         )
-    result: dict = {"rounds": rounds, "inner": inner, "rnea_us": us_rnea, "crba_us": us_crba, "rows": rows}
+    ref_m = t["mimic_crba"] + t["mimic_rnea"]
+    mimic_rows = {
+        k: {"us": 1e6 * float(np.median(t[f"mimic_{k}"])), "ratio_crba_rnea": float(np.median(t[f"mimic_{k}"] / ref_m))}
+        for k in MIMIC_ROWS[2:]
+    }
+    lines += [
+        "",
+        f"On the URDF's mimic model ({mimic!r}; `pin.rnea` {1e6 * float(np.median(t['mimic_rnea'])):.1f} us, "
+        f"`pin.crba` {1e6 * float(np.median(t['mimic_crba'])):.1f} us in the same rounds):",
+        "",
+        "| call | time [us] | / (crba + rnea) of the mimic model |",
+        "| --- | ---: | ---: |",
+    ]
+    lines += [f"| `{k}` | {r['us']:.1f} | {r['ratio_crba_rnea']:.1f} |" for k, r in mimic_rows.items()]
+    result: dict = {"rounds": rounds, "inner": inner, "rnea_us": us_rnea, "crba_us": us_crba, "rows": rows,
+                    "mimic_rows": mimic_rows}  # fmt: skip
     if not (args.quick or args.no_first_run):
         fr = first_run()
         fr["met"] = fr["empty_cache_s"] <= TARGET_FIRST_RUN_S

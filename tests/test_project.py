@@ -162,3 +162,34 @@ def test_one_rule_for_results():
         if not ok:
             bad.append(f"{name} -> {hint}")
     assert not bad, bad
+
+
+def test_one_spindle_default():
+    """Every signature with a ``spindle`` parameter that builds a model (the model, the plant, the internal model, and
+    any other) defaults to the one :data:`~hexapod_pin.model.tree.DEFAULT_SPINDLE`, and no module writes a Pinocchio
+    spindle variant as a literal default; the viewer and the collision model, which show the URDF, ask for ``"mimic"``
+    by name. (The MJCF's own variants, ``"equality"`` and ``"armature"`` of MuJoCo, which has no helical joint, are
+    another set.)"""
+    import ast
+    import inspect
+
+    from hexapod_pin.control.controllers import InternalModel
+    from hexapod_pin.model.hexapod_model import HexapodModel
+    from hexapod_pin.model.tree import DEFAULT_SPINDLE, SPINDLE_VARIANTS
+    from hexapod_pin.simulation.plant import Plant
+
+    assert DEFAULT_SPINDLE == "helical" and DEFAULT_SPINDLE in SPINDLE_VARIANTS
+    for cls in (HexapodModel, Plant, InternalModel):
+        assert inspect.signature(cls.__init__).parameters["spindle"].default == DEFAULT_SPINDLE, cls
+    assert HexapodModel(hexapod_pin.HexapodDesign.default()).spindle == DEFAULT_SPINDLE
+    literal = []
+    for path in sorted(Path(hexapod_pin.__file__).parent.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.arguments):
+                names = [a.arg for a in node.posonlyargs + node.args]
+                pos = list(zip(names[len(names) - len(node.defaults) :], node.defaults, strict=True))
+                kw = [(a.arg, d) for a, d in zip(node.kwonlyargs, node.kw_defaults, strict=True) if d is not None]
+                for n, d in pos + kw:
+                    if n == "spindle" and isinstance(d, ast.Constant) and d.value in SPINDLE_VARIANTS:
+                        literal.append(f"{path.name}:{d.lineno}")
+    assert literal == [], f"spindle defaults written as literals: {literal}"

@@ -43,6 +43,7 @@ from ..dynamics.result import DynamicsResult
 from ..dynamics.sample_dynamics import SampleDynamics
 from ..errors import InputError, InputTypeError
 from ..model.hexapod_model import HexapodModel
+from ..model.tree import DEFAULT_SPINDLE
 from ..rotations import rotation_matrix
 from ..states import accepts_states
 
@@ -189,12 +190,15 @@ class InternalModel:
 
     Args:
         design: the design the controller believes in (may differ from the plant's).
-        spindle: ``"mimic"`` (exact) or ``"armature"`` (reduced); see :mod:`hexapod_pin.model.hexapod_model`.
+        spindle: ``"helical"`` (exact; the default), ``"mimic"`` (exact) or ``"armature"`` (reduced); see
+            :mod:`hexapod_pin.model.hexapod_model`.
         leg_velocity_terms: keep the legs' centrifugal/Coriolis/gyroscopic terms in ``G``; ``False`` keeps only
             the platform's own (eq. 28's ``m (w x w x s)`` and ``w x Theta w``), as the paper's reduced model.
     """
 
-    def __init__(self, design: HexapodDesign, *, spindle: str = "mimic", leg_velocity_terms: bool = True) -> None:
+    def __init__(
+        self, design: HexapodDesign, *, spindle: str = DEFAULT_SPINDLE, leg_velocity_terms: bool = True
+    ) -> None:
         self.design = design
         self.model = HexapodModel(design, spindle=spindle, moving_base=True)
         if not isinstance(leg_velocity_terms, (bool, np.bool_)):
@@ -215,7 +219,7 @@ class InternalModel:
 
     @classmethod
     def full(cls, design: HexapodDesign) -> InternalModel:
-        """The exact model (mimic spindles, every velocity term)."""
+        """The exact model (the default helical spindles, every velocity term)."""
         return cls(design)
 
     @classmethod
@@ -225,7 +229,7 @@ class InternalModel:
 
     @property
     def name(self) -> str:
-        kind = "full" if self.model.spindle == "mimic" and self.leg_velocity_terms else "reduced"
+        kind = "full" if self.model.spindle != "armature" and self.leg_velocity_terms else "reduced"
         return f"{kind} ({self.design.name})"
 
     def terms(

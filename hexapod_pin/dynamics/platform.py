@@ -201,7 +201,7 @@ def inverse_dynamics(
     """Servo forces and moments for platform states ``(N, 6)`` and a prescribed base motion.
 
     Args:
-        model: a :class:`~hexapod_pin.model.hexapod_model.HexapodModel` (or a design: its mimic model, cached).
+        model: a :class:`~hexapod_pin.model.hexapod_model.HexapodModel` (or a design: its default model, cached).
         pose: platform poses in {I} ``(N, 6)`` [m, rad]; twist ``[t_dot; omega]`` and acceleration
             ``[t_ddot; omega_dot]`` in {I}, ``(N, 6)``.
         base_pose, base_twist, base_acceleration: the base's motion in {I}, or ``None`` for a base at rest.

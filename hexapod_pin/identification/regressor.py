@@ -68,7 +68,7 @@ def payload_regressor(
     and the motion only, not on any body's inertia.
 
     Args:
-        model: a :class:`~hexapod_pin.model.hexapod_model.HexapodModel` (any spindle variant) or a design (its mimic
+        model: a :class:`~hexapod_pin.model.hexapod_model.HexapodModel` (any spindle variant) or a design (its default
         model).
         pose, twist, acceleration: platform states ``(N, 6)`` in {I} (``[t_ddot; omega_dot]``), as
             :func:`~hexapod_pin.dynamics.platform.inverse_dynamics`.

@@ -36,7 +36,7 @@ from ..states import accepts_states
 from .arrays import F64, free_flyer_q, free_flyer_rows, pose_batch, tree_batch
 from .constrained_dynamics import ConstrainedDynamics
 from .sample_state import SampleState
-from .tree import CRBA_CONVENTIONS, SPINDLE_VARIANTS, build_programmatic, mass_matrix_pattern
+from .tree import CRBA_CONVENTIONS, DEFAULT_SPINDLE, SPINDLE_VARIANTS, build_programmatic, mass_matrix_pattern
 
 #: Largest accepted ``| |quaternion|^2 - 1 |`` of a free-flyer (platform, base) in a tree configuration ``q``:
 #: far above the round-off of an integrated state (the plant renormalises every step), far below a wrong one.
@@ -67,7 +67,8 @@ class HexapodModel(ConstrainedDynamics):
 
     Args:
         design: the hexapod.
-        spindle: ``"mimic"`` (URDF, exact), ``"helical"`` (exact, all algorithms) or ``"armature"`` (approximate).
+        spindle: ``"helical"`` (exact, all algorithms; the default, :data:`~hexapod_pin.model.tree.DEFAULT_SPINDLE`),
+            ``"mimic"`` (the URDF's parse, exact) or ``"armature"`` (approximate).
         moving_base: put the base under a free-flyer (prescribed motion); otherwise it is fixed at {I}.
         gravity: magnitude of gravity along -z of {I} [m/s^2]; 0 switches it off.
     """
@@ -76,7 +77,7 @@ class HexapodModel(ConstrainedDynamics):
         self,
         design: HexapodDesign,
         *,
-        spindle: str = "mimic",
+        spindle: str = DEFAULT_SPINDLE,
         moving_base: bool = True,
         gravity: float = STANDARD_GRAVITY,
     ) -> None:

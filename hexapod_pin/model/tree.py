@@ -26,6 +26,10 @@ from ..design.hexapod import HexapodDesign
 from ..errors import DesignError
 
 SPINDLE_VARIANTS = ("mimic", "helical", "armature")
+#: The one spindle default of every model, plant and internal model: exact, accepted by every Pinocchio algorithm
+#: (``aba``, ``constraintDynamics``, the energies) and the fastest exact variant (``docs/architecture.md``, "The
+#: spindle default"). ``"mimic"`` is the URDF's own parse, for the viewer, the collision model and the cross-checks.
+DEFAULT_SPINDLE = "helical"
 
 
 def _se3(R: np.ndarray, p: np.ndarray) -> pin.SE3:

@@ -50,6 +50,7 @@ from ..kinematics.inverse import inverse_kinematics
 from ..kinematics.workspace import limit_bounds
 from ..model.arrays import real_array
 from ..model.hexapod_model import HexapodModel
+from ..model.tree import DEFAULT_SPINDLE
 from ..rotations import (
     cardan_angles,
     cross,
@@ -77,7 +78,8 @@ class Plant:
 
     Args:
         design: the real hexapod.
-        spindle: the plant's spindle model, ``"helical"`` (exact; default), ``"mimic"`` (exact) or ``"armature"``.
+        spindle: the plant's spindle model, ``"helical"`` (exact; the one default,
+            :data:`~hexapod_pin.model.tree.DEFAULT_SPINDLE`), ``"mimic"`` (exact) or ``"armature"``.
         dt: integration step [s].
         integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
         formulation: ``"reduced"`` (closures solved exactly; default) or ``"tree"`` (KKT with Baumgarte).
@@ -94,7 +96,7 @@ class Plant:
         self,
         design: HexapodDesign,
         *,
-        spindle: str = "helical",
+        spindle: str = DEFAULT_SPINDLE,
         dt: float = 2.5e-4,
         integrator: str = "rk4",
         formulation: str = "reduced",
