@@ -45,6 +45,7 @@ from .layout import (
     indices,
     workspace_offsets,
 )
+from .legs import cone_angle, u_joint_angles
 
 #: Columns of the per-leg output ``legs``: length [m], U-joint angles [rad], spherical cone angle [rad], b_dot [m/s].
 LEG_B, LEG_THETA1, LEG_THETA2, LEG_SPHERICAL, LEG_B_DOT = range(5)
@@ -180,9 +181,7 @@ def tree_state(
         eu0 = U[0, 0] * ex + U[1, 0] * ey + U[2, 0] * ez
         eu1 = U[0, 1] * ex + U[1, 1] * ey + U[2, 1] * ez
         eu2 = U[0, 2] * ex + U[1, 2] * ey + U[2, 2] * ez
-        r12 = math.hypot(eu1, eu2)
-        th1 = math.atan2(-eu1, eu2)
-        th2 = math.atan2(eu0, r12)
+        th1, th2, r12 = u_joint_angles(eu0, eu1, eu2)
         # cos and sin of both angles from the direction itself (no trigonometric call); where it does not define
         # them (theta2 = +-90 deg, or a non-finite direction: NaN fails the test) the functions of atan2's angles
         if r12 > 0.0:
@@ -194,9 +193,7 @@ def tree_state(
         em0 = R[0, 0] * ex + R[1, 0] * ey + R[2, 0] * ez
         em1 = R[0, 1] * ex + R[1, 1] * ey + R[2, 1] * ez
         em2 = R[0, 2] * ex + R[1, 2] * ey + R[2, 2] * ez
-        n0, n1, n2 = spherical_axes[i, 0], spherical_axes[i, 1], spherical_axes[i, 2]
-        k0, k1, k2 = _cross(em0, em1, em2, n0, n1, n2)
-        sph = math.atan2(math.sqrt(k0 * k0 + k1 * k1 + k2 * k2), em0 * n0 + em1 * n1 + em2 * n2)
+        sph = cone_angle(em0, em1, em2, spherical_axes[i, 0], spherical_axes[i, 1], spherical_axes[i, 2])
         # x_L = R_IU (c2, s1 s2, -c1 s2), y_L = R_IU (0, c1, s1), a1 = R_IU e_x.
         xlx = U[0, 0] * c2 + U[0, 1] * s1 * s2 - U[0, 2] * c1 * s2
         xly = U[1, 0] * c2 + U[1, 1] * s1 * s2 - U[1, 2] * c1 * s2

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from .._checks import as_array, broadcast_batch, check_pose_array, require_design, writable
+from .._kernels.legs import cone_angle, u_joint_angles
 from .._kernels.tree import rotation_from_cardan
 from ..design.hexapod import HexapodDesign
 from ..errors import SingularityError
@@ -244,16 +245,14 @@ def leg_values(pose, base_pose, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, 
         g0 = dc[j] * f0 + dc[j + 3] * f1 + dc[j + 6] * f2
         g1 = dc[j + 1] * f0 + dc[j + 4] * f1 + dc[j + 7] * f2
         g2 = dc[j + 2] * f0 + dc[j + 5] * f1 + dc[j + 8] * f2
-        th[i, 0] = math.atan2(-g1, g2)
-        th[i, 1] = math.atan2(g0, math.hypot(g1, g2))
+        th[i, 0], th[i, 1] = u_joint_angles(g0, g1, g2)[:2]
         # the direction in {M} (R^T e) against the spherical joint's mounting axis
         m0 = R[0, 0] * e0 + R[1, 0] * e1 + R[2, 0] * e2
         m1 = R[0, 1] * e0 + R[1, 1] * e1 + R[2, 1] * e2
         m2 = R[0, 2] * e0 + R[1, 2] * e1 + R[2, 2] * e2
         j = DC_SPHERICAL_AXES + 3 * i
         a0, a1, a2 = dc[j], dc[j + 1], dc[j + 2]
-        c0, c1, c2 = m1 * a2 - m2 * a1, m2 * a0 - m0 * a2, m0 * a1 - m1 * a0
-        sph[i] = math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), m0 * a0 + m1 * a1 + m2 * a2)
+        sph[i] = cone_angle(m0, m1, m2, a0, a1, a2)
     return zero
 
 
