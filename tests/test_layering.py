@@ -279,7 +279,7 @@ def test_no_module_touches_another_modules_private_names():
 
 #: The packed buffers of the compiled kernels (``hexapod_pin._kernels.layout``; ``dc``: the kinematics' design
 #: constants, ``hexapod_pin.kinematics.inverse.design_constants``).
-_BUFFERS = {"cf", "ci", "ws", "rk", "dc"}
+_BUFFERS = {"cf", "ci", "ws", "rk", "dc", "sd"}
 
 
 def test_no_index_arithmetic_on_the_kernels_buffers_outside_the_kernels():

@@ -19,6 +19,8 @@ import math
 
 from numba import njit
 
+from .tree import rotation_from_cardan
+
 #: Golden-section iterations: the bracket shrinks to 0.618**60 ~ 3e-13 of the segment (sub-picometre for legs).
 GOLDEN_ITERATIONS = 60
 #: The two lines count as parallel when ``1 - cos^2`` of their angle is below this; the edges decide then.
@@ -176,3 +178,15 @@ def leg_clearances_kernel(u, o, R_B, t_B, R_M, t_M, radius, exclusion, plates, c
             d = segment_plate_distance(a, bb, Rp, H) - radius
             if d < c[i]:
                 c[i], k[i] = d, BASE_PLATE + p
+
+
+@njit(cache=True)
+def joint_centres(pose, base_pose, anchors, base_anchors, R, R_B, u, o) -> None:
+    """The rotations ``R`` (platform), ``R_B`` (base) and the joint centres ``u, o (6, 3)`` in {I} of one pose."""
+    rotation_from_cardan(pose[3:], R)
+    rotation_from_cardan(base_pose[3:], R_B)
+    for i in range(6):
+        for r in range(3):
+            o[i, r] = pose[r] + R[r, 0] * anchors[i, 0] + R[r, 1] * anchors[i, 1] + R[r, 2] * anchors[i, 2]
+            u[i, r] = base_pose[r] + R_B[r, 0] * base_anchors[i, 0] + R_B[r, 1] * base_anchors[i, 1]
+            u[i, r] += R_B[r, 2] * base_anchors[i, 2]

@@ -160,3 +160,20 @@ def pack_constants(c: TreeConstants, nq: int, nv: int) -> tuple[np.ndarray, np.n
     ci[CI_PLATFORM_Q], ci[CI_PLATFORM_V], ci[CI_BASE_Q], ci[CI_BASE_V] = c.platform_q, c.platform_v, c.base_q, c.base_v
     ci[CI_HELICAL], ci[CI_NQ], ci[CI_NV] = int(c.helical), nq, nv
     return cf, ci
+
+
+# dc: the kinematics' packed design constants (:func:`hexapod_pin.kinematics.inverse.design_constants`), float:
+# platform anchors (18), base anchors (18), R_BU (54), spherical axes (18), then the scalars at these offsets.
+DC_PLATFORM_ANCHORS, DC_BASE_ANCHORS, DC_U_JOINT_ROTATIONS, DC_SPHERICAL_AXES = 0, 18, 36, 90  # (6, 3), (6, 3, 3)
+DC_B_MIN, DC_B_MAX, DC_U_LIMIT, DC_S_LIMIT, DC_INV_L, DC_C_MAX = 108, 109, 110, 111, 112, 113
+DC_RADIUS, DC_EXCLUSION, DC_PLATES, DC_CLEAR_MIN, DC_HALF_DIAMETER, DC_PITCH = 114, 115, 116, 122, 123, 124
+DC_SIZE = 125
+
+# One pose's float row of the workspace margins (hexapod_pin._kernels.margins.margins_batch): b, the stroke,
+# U-joint and spherical margins, the clearances (6 each), the normalised margins (5 x 6, in
+# hexapod_pin.kinematics.workspace.LIMITS' order), cond, the smallest margin.
+WM_B, WM_STROKE, WM_U, WM_S, WM_CLEAR, WM_NORM, WM_COND, WM_MARGIN, WM_SIZE = 0, 6, 12, 18, 24, 30, 60, 61, 62
+
+# The single-sample dynamics' result row (hexapod_pin._kernels.single_sample): M, M_B, a copy of J_p (6 x 6 each),
+# G, g, F, the servo moments (6 each), the 1-norm condition number of J_p^T.
+SD_M, SD_M_B, SD_J_P, SD_G, SD_g, SD_F, SD_MOMENTS, SD_COND, SD_SIZE = 0, 36, 72, 108, 114, 120, 126, 132, 133

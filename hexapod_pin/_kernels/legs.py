@@ -1,5 +1,5 @@
 """The leg's joint angles from its direction (paper section 3): the one implementation of the formula, compiled, for
-the inverse kinematics (:func:`~hexapod_pin.kinematics.inverse.leg_values`, and through it the workspace margins)
+the inverse kinematics (:func:`~hexapod_pin._kernels.inverse.leg_values`, and through it the workspace margins)
 and the tree state (:func:`~hexapod_pin._kernels.tree.tree_state`).
 
 Leg ``i`` points along ``e`` (unit, in {I}) from its U-joint to its spherical joint. The U-joint's mounting frame

@@ -94,3 +94,80 @@ def solve_transposed6(J: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     if not lu_factor6(A, piv):
         raise ZeroDivisionError("the platform Jacobian J_p is singular: no servo forces balance this state")
     lu_solve6(A, piv, b, x)
+
+
+@njit(cache=True)
+def condition_number6(J, W) -> float:
+    """The 2-norm condition number of ``J (6, 6)``: the ratio of its largest to its smallest singular value, by
+    one-sided Jacobi rotations on a copy in ``W (6, 6)`` (accurate singular values to a few ulp relative; a few
+    times faster than LAPACK's ``gesdd`` on a 6 x 6 through numba). ``sigma_max / tiny`` when singular."""
+    for r in range(6):
+        for c in range(6):
+            W[r, c] = J[r, c]
+    for _sweep in range(60):
+        rotated = False
+        for p in range(5):
+            for q in range(p + 1, 6):
+                alpha = beta = gamma = 0.0
+                for r in range(6):
+                    alpha += W[r, p] * W[r, p]
+                    beta += W[r, q] * W[r, q]
+                    gamma += W[r, p] * W[r, q]
+                if gamma == 0.0 or abs(gamma) <= 1e-16 * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.hypot(1.0, zeta))
+                c_ = 1.0 / math.sqrt(1.0 + t * t)
+                s_ = c_ * t
+                for r in range(6):
+                    wp, wq = W[r, p], W[r, q]
+                    W[r, p] = c_ * wp - s_ * wq
+                    W[r, q] = s_ * wp + c_ * wq
+        if not rotated:
+            break
+    hi, lo = 0.0, math.inf
+    for c in range(6):
+        acc = 0.0
+        for r in range(6):
+            acc += W[r, c] * W[r, c]
+        sv = math.sqrt(acc)
+        hi, lo = max(hi, sv), min(lo, sv)
+    return hi / max(lo, 2.2250738585072014e-308)
+
+
+@njit(cache=True)
+def condition_bound6(J, W) -> float:
+    """An upper bound on the 2-norm condition number of ``J (6, 6)``, at most 6 times it: ``||J||_F ||J^-1||_F``
+    (the inverse by Gauss-Jordan elimination with partial pivoting in ``W (6, 6)``, its columns left permuted: the
+    Frobenius norm does not see it), inflated by ``1e-12`` relative for round-off; ``inf`` when singular."""
+    nj = 0.0
+    for r in range(6):
+        for c in range(6):
+            W[r, c] = J[r, c]
+            nj += J[r, c] * J[r, c]
+    for c in range(6):
+        p, big = c, abs(W[c, c])
+        for r in range(c + 1, 6):
+            if abs(W[r, c]) > big:
+                p, big = r, abs(W[r, c])
+        if not big > 0.0:
+            return math.inf
+        if p != c:
+            for k in range(6):
+                W[c, k], W[p, k] = W[p, k], W[c, k]
+        inv = 1.0 / W[c, c]
+        W[c, c] = 1.0
+        for k in range(6):
+            W[c, k] *= inv
+        for r in range(6):
+            if r != c:
+                f = W[r, c]
+                W[r, c] = 0.0
+                for k in range(6):
+                    W[r, k] -= f * W[c, k]
+    ni = 0.0
+    for r in range(6):
+        for c in range(6):
+            ni += W[r, c] * W[r, c]
+    return math.sqrt(nj * ni) * (1.0 + 1e-12)

@@ -217,3 +217,28 @@ def servo_moments_from_tree(ws, ci, tau, body, twist, platform_only, pitch, out)
     solve_transposed6(J_p, rhs, out)
     for i in range(6):
         out[i] *= pitch
+
+
+@njit(cache=True)
+def platform_accelerations(M, M_B, G, g, J_p, tau, pitch, A_B, moving, out) -> bool:
+    """``out (N, 6) = M^-1 (J_p^T tau / pitch - G - g - M_B A_B)`` per sample (``A_B`` only when ``moving``), by
+    a pivoted LU; ``False`` if an ``M`` is exactly singular (then ``out`` is incomplete)."""
+    LU, rhs, piv = np.empty((6, 6)), np.empty(6), np.empty(6, dtype=np.int64)
+    for k in range(M.shape[0]):
+        for i in range(6):
+            acc = 0.0
+            for j in range(6):
+                acc += J_p[k, j, i] * (tau[k, j] / pitch)
+            acc = acc - G[k, i] - g[k, i]
+            if moving:
+                mb = 0.0
+                for j in range(6):
+                    mb += M_B[k, i, j] * A_B[k, j]
+                acc -= mb
+            rhs[i] = acc
+            for j in range(6):
+                LU[i, j] = M[k, i, j]
+        if not lu_factor6(LU, piv):
+            return False
+        lu_solve6(LU, piv, rhs, out[k])
+    return True

@@ -31,7 +31,9 @@ import os
 import numpy as np
 import pinocchio as pin
 
-from .._kernels.projections import platform_forces_batch, platform_terms_batch
+from .._kernels.layout import SD_COND, SD_SIZE
+from .._kernels.projections import platform_accelerations, platform_forces_batch, platform_terms_batch
+from .._kernels.single_sample import single_sample_forward
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
@@ -43,14 +45,13 @@ from .result import (
     _ZERO_1,
     _ZERO_6,
     DynamicsResult,
-    _accelerations,
     _check_singular,
     _contiguous,
     _gravity_shortcut,
     _States,
     _zeros,
 )
-from .single_call import _fast_state, _forward_1, _inverse_1, _result_1, _state_1, _tree_terms_1
+from .single_call import SD_MATRICES, _fast_state, _inverse_1, _result_1, _state_1, _tree_terms_1
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
@@ -253,13 +254,13 @@ def forward_dynamics(
     ss = _fast_state(hm, pose, twist, servo_moments, base_pose, base_twist, base_acceleration, check_workspace)
     if ss is not None:  # one sample, every value checked (the moments and the base acceleration too)
         M_t, h_t, g_t, gravity = _tree_terms_1(hm, ss)
-        terms, out = np.empty(133), np.empty((1, 6))
+        sd, out = np.empty(SD_SIZE), np.empty((1, 6))
         moving = base_acceleration is not None
         Ab = base_acceleration.reshape(6) if moving else _ZERO_6  # type: ignore[union-attr]
-        solved = _forward_1(ss.ws, hm.ci, M_t, h_t, g_t, gravity, servo_moments.reshape(6), Ab, moving,  # type: ignore[union-attr]
-                            hm.design.pitch, terms, out)  # fmt: skip
-        if not 6.0 * terms[132] < PARALLEL_SINGULAR_COND:
-            _check_singular(terms[132:133], terms[72:108].reshape(1, 6, 6))
+        solved = single_sample_forward(ss.ws, hm.ci, M_t, h_t, g_t, gravity, servo_moments.reshape(6), Ab, moving,  # type: ignore[union-attr]
+                                       hm.design.pitch, sd, out)  # fmt: skip
+        if not 6.0 * sd[SD_COND] < PARALLEL_SINGULAR_COND:
+            _check_singular(sd[SD_COND:SD_SIZE], sd[SD_MATRICES].reshape(3, 1, 6, 6)[2])
         if solved:
             return out
     p = pose_batch(pose, "pose")
@@ -269,7 +270,7 @@ def forward_dynamics(
     res = _result(hm, _state(hm, pose, twist, base_pose, base_twist, check_workspace, p), None, None)
     out = np.empty((n, 6))
     c = _contiguous
-    if _accelerations(res.M, res.M_B, res.G, res.g, res.J_p, c(tau), hm.design.pitch,
+    if platform_accelerations(res.M, res.M_B, res.G, res.g, res.J_p, c(tau), hm.design.pitch,
                       _ZERO_1 if Ab is None else c(Ab), Ab is not None, out):  # fmt: skip
         return out
     rhs = np.einsum("nji,nj->ni", res.J_p, tau / hm.design.pitch) - res.G - res.g  # a singular M: numpy says so

@@ -7,9 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from .._kernels.linalg6 import lu_factor6, lu_solve6
 from ..errors import SingularityError
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
 from ..model.hexapod_model import HexapodModel
@@ -103,28 +101,3 @@ class _States:
     S_P: np.ndarray
     S_B: np.ndarray
     J_p: np.ndarray
-
-
-@njit(cache=True)
-def _accelerations(M, M_B, G, g, J_p, tau, pitch, A_B, moving, out) -> bool:
-    """``out (N, 6) = M^-1 (J_p^T tau / pitch - G - g - M_B A_B)`` per sample (``A_B`` only when ``moving``), by
-    a pivoted LU; ``False`` if an ``M`` is exactly singular (then ``out`` is incomplete)."""
-    LU, rhs, piv = np.empty((6, 6)), np.empty(6), np.empty(6, dtype=np.int64)
-    for k in range(M.shape[0]):
-        for i in range(6):
-            acc = 0.0
-            for j in range(6):
-                acc += J_p[k, j, i] * (tau[k, j] / pitch)
-            acc = acc - G[k, i] - g[k, i]
-            if moving:
-                mb = 0.0
-                for j in range(6):
-                    mb += M_B[k, i, j] * A_B[k, j]
-                acc -= mb
-            rhs[i] = acc
-            for j in range(6):
-                LU[i, j] = M[k, i, j]
-        if not lu_factor6(LU, piv):
-            return False
-        lu_solve6(LU, piv, rhs, out[k])
-    return True

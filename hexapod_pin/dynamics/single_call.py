@@ -6,14 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
-from .._checks import LIMIT_TOLERANCE, MAX_MAGNITUDE
-from .._kernels.layout import CI_NQ, CI_NV
-from .._kernels.projections import platform_forces_batch, platform_terms
-from .._kernels.tree import _views, tree_state_poses
+from .._checks import LIMIT_TOLERANCE
+from .._kernels.layout import SD_COND, SD_G, SD_J_P, SD_M, SD_SIZE
+from .._kernels.margins import FAST_MARGIN_GUARD
+from .._kernels.single_sample import single_sample_state, single_sample_terms
 from ..kinematics.inverse import design_constants, refuse_zero_length
-from ..kinematics.margins import FAST_MARGIN_GUARD, WM_MARGIN, WM_SIZE, margins_batch
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
 from ..kinematics.workspace import check_pose
 from ..model.hexapod_model import HexapodModel
@@ -24,7 +22,6 @@ from .result import (
     _ZERO_1,
     _ZERO_6,
     DynamicsResult,
-    _accelerations,
     _check_singular,
     _contiguous,
     _new,
@@ -36,12 +33,14 @@ def _state_1(
     hm: HexapodModel, p: np.ndarray, V: np.ndarray, z: np.ndarray | None, Vb: np.ndarray, check_workspace: bool
 ) -> _States:
     """:func:`_state` of one checked sample ``(1, 6)``: the workspace margin and the tree state in one compiled call
-    (:func:`_single_tree`) into the model's single-call buffer; ``J_p`` and the tree state are views of it, valid
-    until the next single call on this model (the callers copy what they return)."""
+    (:func:`~hexapod_pin._kernels.single_sample.single_sample_state`) into the model's single-call buffer; ``J_p`` and
+    the tree state are views of it, valid until the next single call on this model (the callers copy what they
+    return)."""
     ss = hm.single_call_state
     c = _contiguous
     zz = _ZERO_1 if z is None else z
-    m = _single_tree(c(p[0]), c(V[0]), _ZERO_6, c(zz[0]), c(Vb[0]), _ZERO_6, z is not None, bool(check_workspace),
+    m = single_sample_state(c(p[0]), c(V[0]), _ZERO_6, c(zz[0]), c(Vb[0]), _ZERO_6, z is not None,
+    bool(check_workspace),
                      design_constants(hm.design), hm.cf, hm.ci, ss.ws)  # fmt: skip
     if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # near or beyond a limit, or a leg of zero length
         if check_workspace:
@@ -51,38 +50,6 @@ def _state_1(
             refuse_zero_length(b[None])  # its direction is undefined: the kernel's rows are NaN
     return _new(_States, q=ss.q[None], v=ss.v[None], c=ss.a[None], S_P=ss.S_P[None], S_B=ss.S_B[None],
                 J_p=ss.J_p[None])  # fmt: skip
-
-
-@njit(cache=True)
-def _single_tree(pose, twist, acc, base_pose, base_twist, base_acc, has_base, check, dc, cf, ci, ws) -> float:
-    """One sample's values checked (every one finite and within ``MAX_MAGNITUDE``, else ``-inf`` is returned at
-    once), its smallest workspace margin (``check``; :func:`~hexapod_pin.kinematics.workspace.margins_batch`, the values
-    of :func:`~hexapod_pin.kinematics.workspace.workspace_margins`) and its tree state with zero accelerations into
-    ``ws`` (:func:`~hexapod_pin._kernels.tree.tree_state_poses`). Returns the margin (``inf`` unchecked), NaN when a leg
-    has zero length."""
-    if _bad6(pose) or _bad6(twist) or _bad6(acc) or _bad6(base_pose) or _bad6(base_twist) or _bad6(base_acc):
-        return -np.inf
-    margin = np.inf
-    if check:
-        f, ints = np.empty((1, WM_SIZE)), np.empty((1, 8), dtype=np.int64)
-        z = base_pose.reshape((1, 6)) if has_base else np.empty((0, 6))
-        margin = np.nan if margins_batch(pose.reshape((1, 6)), z, dc, f, ints, check) else f[0, WM_MARGIN]
-    zero = np.zeros(6)
-    tree_state_poses(pose, twist, zero, base_pose, base_twist, zero, cf, ci, ws)
-    _, _, _, _, _, _, _, legs = _views(ws, ci[CI_NQ], ci[CI_NV])
-    for i in range(6):
-        if not legs[i, 0] > 0.0:
-            margin = np.nan
-    return margin
-
-
-@njit(cache=True)
-def _bad6(x) -> bool:
-    """Whether a value of ``x (6,)`` is NaN, infinite or beyond ``MAX_MAGNITUDE``."""
-    for i in range(6):
-        if not abs(x[i]) <= MAX_MAGNITUDE:
-            return True
-    return False
 
 
 def _fast_state(
@@ -97,9 +64,9 @@ def _fast_state(
 ) -> SampleState | None:
     """The single-sample state (the model's single-call buffer) when every input given is a contiguous ``float64``
     array ``(6,)`` or ``(1, 6)`` and the model takes the base motion given: one compiled call checks the values,
-    the workspace and builds the tree state (:func:`_single_tree`). ``None`` for anything else, or for a bad value:
-    the caller's checks, in their order, then name the problem. ``acc`` and ``base_acc`` are only checked (the
-    tree state has zero accelerations)."""
+    the workspace and builds the tree state (:func:`~hexapod_pin._kernels.single_sample.single_sample_state`). ``None``
+    for anything else, or for a bad value: the caller's checks, in their order, then name the problem. ``acc`` and
+    ``base_acc`` are only checked (the tree state has zero accelerations)."""
     pose, twist = _one(pose), _one(twist)
     if pose is None or twist is None:
         return None
@@ -114,7 +81,7 @@ def _fast_state(
     if not hm.moving_base and not (base_pose is z6 and base_twist is z6 and base_acc is z6):
         return None
     ss = hm.single_call_state
-    m = _single_tree(pose, twist, acc, base_pose, base_twist, base_acc, moving, bool(check_workspace),
+    m = single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, moving, bool(check_workspace),
                      design_constants(hm.design), hm.cf, hm.ci, ss.ws)  # fmt: skip
     if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # a bad value, near or beyond a limit, or a zero-length leg
         if m == -np.inf:
@@ -143,42 +110,18 @@ def _one(x: object) -> np.ndarray | None:
     return x.reshape(6) if x.ndim == 2 and x.shape[1] == 6 else None
 
 
-@njit(cache=True)
-def _terms_forces_1(ws, ci, M_t, h_t, g_t, gravity, A, A_B, pitch, out) -> None:
-    """:func:`_result`'s compiled calls for one sample of the single-call buffer ``ws``, into ``out (133,)``: ``M,
-    M_B`` (36 each), a copy of ``J_p`` (36), ``G, g, F`` and the servo moments ``pitch F`` (6 each), the 1-norm
-    condition number of ``J_p^T``. ``gravity (6,)``: the model's (``up = -gravity[:3]``, see
-    :func:`~hexapod_pin._kernels.projections.platform_terms`)."""
-    _, _, _, S_P, S_B, J_p, _, _ = _views(ws, ci[CI_NQ], ci[CI_NV])
-    M, M_B, J = out[0:36].reshape((6, 6)), out[36:72].reshape((6, 6)), out[72:108].reshape((6, 6))
-    G, g, F = out[108:114], out[114:120], out[120:126]
-    up = np.empty(3)
-    for i in range(3):
-        up[i] = -gravity[i]
-    platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g)
-    for i in range(6):  # element loops: an array assignment compiles numba's shape-error formatting
-        for j in range(6):
-            J[i, j] = J_p[i, j]
-    cond = out[132:133]
-    M3, MB3, J3 = M.reshape((1, 6, 6)), M_B.reshape((1, 6, 6)), J.reshape((1, 6, 6))
-    G2, g2, F2 = G.reshape((1, 6)), g.reshape((1, 6)), F.reshape((1, 6))
-    platform_forces_batch(M3, MB3, G2, g2, A.reshape((1, 6)), A_B.reshape((1, 6)), J3, F2, cond)
-    for i in range(6):
-        out[126 + i] = pitch * F[i]
-
-
 def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
     """:func:`_result` of one sample in the single-call buffer ``ss`` (:func:`_state_1`, :func:`_fast_state`;
     ``A``, ``Ab``: ``(6,)`` or ``None``): the same calls (``crba``, ``rnea``, the compiled projections and forces),
     without the batch's loops and chunks."""
     M_t, h_t, g_t, gravity = _tree_terms_1(hm, ss)
-    out = np.empty(133)
+    sd = np.empty(SD_SIZE)
     c = _contiguous
-    _terms_forces_1(ss.ws, hm.ci, M_t, h_t, g_t, gravity, _ZERO_6 if A is None else c(A),
-                    _ZERO_6 if Ab is None else c(Ab), hm.design.pitch, out)  # fmt: skip
-    mats, vecs = out[:108].reshape(3, 1, 6, 6), out[108:132].reshape(4, 1, 6)
-    if not 6.0 * out[132] < PARALLEL_SINGULAR_COND:
-        _check_singular(out[132:133], mats[2])
+    single_sample_terms(ss.ws, hm.ci, M_t, h_t, g_t, gravity, _ZERO_6 if A is None else c(A),
+                        _ZERO_6 if Ab is None else c(Ab), hm.design.pitch, sd)  # fmt: skip
+    mats, vecs = sd[SD_MATRICES].reshape(3, 1, 6, 6), sd[SD_VECTORS].reshape(4, 1, 6)
+    if not 6.0 * sd[SD_COND] < PARALLEL_SINGULAR_COND:
+        _check_singular(sd[SD_COND:SD_SIZE], mats[2])
     return _new(DynamicsResult, F=vecs[2], servo_moments=vecs[3], M=mats[0], M_B=mats[1], G=vecs[0], g=vecs[1],
                 J_p=mats[2])  # fmt: skip
 
@@ -195,11 +138,11 @@ def _inverse_1(hm: HexapodModel, ss: SampleState, A: np.ndarray, Ab: np.ndarray)
         g_t = _NO_GRAVITY_1  # a moving base needs no gravity call (platform_terms)
     else:
         g_t = pin.computeGeneralizedGravity(m, d, q)
-    out = np.empty(133)
-    _terms_forces_1(ss.ws, hm.ci, M_t, h_t, g_t, gravity, A, Ab, hm.design.pitch, out)
-    mats, vecs = out[:108].reshape(3, 1, 6, 6), out[108:132].reshape(4, 1, 6)  # indexed (unpacking is slower)
-    if not 6.0 * out[132] < PARALLEL_SINGULAR_COND:
-        _check_singular(out[132:133], mats[2])
+    sd = np.empty(SD_SIZE)
+    single_sample_terms(ss.ws, hm.ci, M_t, h_t, g_t, gravity, A, Ab, hm.design.pitch, sd)
+    mats, vecs = sd[SD_MATRICES].reshape(3, 1, 6, 6), sd[SD_VECTORS].reshape(4, 1, 6)  # indexed (unpacking is slower)
+    if not 6.0 * sd[SD_COND] < PARALLEL_SINGULAR_COND:
+        _check_singular(sd[SD_COND:SD_SIZE], mats[2])
     obj = _OBJECT_NEW(DynamicsResult)
     _OBJECT_SETATTR(obj, "__dict__", {"F": vecs[2], "servo_moments": vecs[3], "M": mats[0], "M_B": mats[1],
                                       "G": vecs[0], "g": vecs[1], "J_p": mats[2]})  # fmt: skip
@@ -220,15 +163,8 @@ def _tree_terms_1(hm: HexapodModel, ss: SampleState) -> tuple[np.ndarray, np.nda
     return M_t, h_t, pin.computeGeneralizedGravity(m, d, q), gravity
 
 
-@njit(cache=True)
-def _forward_1(ws, ci, M_t, h_t, g_t, gravity, tau, A_B, moving, pitch, terms, out) -> bool:
-    """:func:`forward_dynamics` of one sample of the single-call buffer ``ws``: :func:`_terms_forces_1` into
-    ``terms (133,)`` (its condition number for the singular-``J_p`` check), then :func:`_accelerations` into
-    ``out (1, 6)``; ``False`` if ``M`` is exactly singular."""
-    _terms_forces_1(ws, ci, M_t, h_t, g_t, gravity, np.zeros(6), A_B, pitch, terms)  # not _ZERO_6: read-only here
-    M, M_B, J = terms[0:36].reshape((1, 6, 6)), terms[36:72].reshape((1, 6, 6)), terms[72:108].reshape((1, 6, 6))
-    G, g = terms[108:114].reshape((1, 6)), terms[114:120].reshape((1, 6))
-    return _accelerations(M, M_B, G, g, J, tau.reshape((1, 6)), pitch, A_B.reshape((1, 6)), moving, out)
-
-
 _NO_GRAVITY_1 = np.zeros(0)
+#: The single-sample result row's matrices ``M, M_B, J_p`` and vectors ``G, g, F, servo_moments``, each block in
+#: that order (``_kernels/layout.py``'s ``SD_*``).
+SD_MATRICES, SD_VECTORS = slice(SD_M, SD_G), slice(SD_G, SD_COND)
+assert SD_J_P == SD_M + 72 and SD_COND == SD_G + 24

@@ -30,11 +30,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_array, require_design
+from .._kernels.linalg6 import condition_number6
 from ..design.hexapod import HexapodDesign
 from ..errors import AssemblyModeError, InputError
 from ..rotations import exp_so3, rotation_matrix
 from .inverse import LegKinematics, check_pose_array, inverse_kinematics, leg_lengths_and_jacobian, scaled_jacobian
-from .margins import condition_number6
 from .study_solver import GENERIC_SOLUTION_COUNT, check_architecture_once, solve_geometry
 
 #: Real solutions are polished until the leg-length residual is at most this [m].

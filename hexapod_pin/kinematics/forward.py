@@ -23,14 +23,14 @@ import numpy as np
 from numba import njit
 
 from .._checks import as_array_quick, as_count, as_positive, broadcast_batch, require_design
-from .._kernels.linalg6 import lu_factor6, lu_solve6
+from .._kernels.layout import DC_BASE_ANCHORS, DC_INV_L, DC_PLATFORM_ANCHORS
+from .._kernels.linalg6 import condition_number6, lu_factor6, lu_solve6
 from .._kernels.tree import cardan_from_rotation, rotation_from_cardan
 from ..design.hexapod import HexapodDesign
 from ..errors import AssemblyModeError, ConvergenceError, InputError, SingularityError, WorkspaceError
 from ..rotations import CARDAN_SINGULAR_COS, cardan_angles, rotation_matrix
 from .assembly_modes import nearest_other_mode
-from .inverse import DC_BASE_ANCHORS, DC_INV_L, DC_PLATFORM_ANCHORS, design_constants, legs_kernel
-from .margins import condition_number6
+from .inverse import design_constants, legs_kernel
 from .singularity import PARALLEL_SINGULAR_COND
 from .workspace import check_leg_lengths_checked, require_in_workspace_checked
 

@@ -34,8 +34,7 @@ import numpy as np
 from numba import njit
 
 from .._checks import broadcast_batch, check_pose_array, require_design
-from .._kernels.interference import leg_clearances_kernel
-from .._kernels.tree import rotation_from_cardan
+from .._kernels.interference import joint_centres, leg_clearances_kernel
 from ..description.urdf import plate_cylinders
 from ..design.hexapod import HexapodDesign
 
@@ -112,18 +111,6 @@ def _clearances(pose, base_pose, anchors, base_anchors, radius, exclusion, plate
         joint_centres(pose[n], base_pose[n], anchors, base_anchors, R, R_B, u, o)
         leg_clearances_kernel(u, o, R_B, base_pose[n, :3], R, pose[n, :3], radius, exclusion, plates, c[n], k[n],
                               a, bb, w)  # fmt: skip
-
-
-@njit(cache=True)
-def joint_centres(pose, base_pose, anchors, base_anchors, R, R_B, u, o) -> None:
-    """The rotations ``R`` (platform), ``R_B`` (base) and the joint centres ``u, o (6, 3)`` in {I} of one pose."""
-    rotation_from_cardan(pose[3:], R)
-    rotation_from_cardan(base_pose[3:], R_B)
-    for i in range(6):
-        for r in range(3):
-            o[i, r] = pose[r] + R[r, 0] * anchors[i, 0] + R[r, 1] * anchors[i, 1] + R[r, 2] * anchors[i, 2]
-            u[i, r] = base_pose[r] + R_B[r, 0] * base_anchors[i, 0] + R_B[r, 1] * base_anchors[i, 1]
-            u[i, r] += R_B[r, 2] * base_anchors[i, 2]
 
 
 __all__ = ["PARTNERS", "LegClearance", "interference_constants", "leg_clearances"]

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import LIMIT_TOLERANCE, as_array, require_design, writable
+from .._kernels.layout import WM_B, WM_CLEAR, WM_COND, WM_MARGIN, WM_NORM, WM_S, WM_SIZE, WM_STROKE, WM_U
+from .._kernels.margins import FAST_MARGIN_GUARD, margins_batch, smallest_margins_batch
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, SingularityError, WorkspaceError
 from ..states import accepts_states
@@ -35,20 +37,6 @@ from .inverse import (
     design_constants,
     inverse_kinematics,
     refuse_zero_length,
-)
-from .margins import (
-    _WM_B,
-    _WM_CLEAR,
-    _WM_COND,
-    _WM_NORM,
-    _WM_S,
-    _WM_STROKE,
-    _WM_U,
-    FAST_MARGIN_GUARD,
-    WM_MARGIN,
-    WM_SIZE,
-    _smallest_margins,
-    margins_batch,
 )
 
 #: Names of the limits, in the order of the ``limiting`` codes.
@@ -126,14 +114,14 @@ def workspace_margins(design: HexapodDesign, pose: object, base_pose: object | N
         f, i = f[0], i[0]
         return _new(
             WorkspaceReport,
-            b=f[_WM_B : _WM_B + 6],
-            stroke_margin=f[_WM_STROKE : _WM_STROKE + 6],
-            u_joint_margin=f[_WM_U : _WM_U + 6],
-            spherical_joint_margin=f[_WM_S : _WM_S + 6],
-            condition_number=f[_WM_COND, ...],
-            leg_clearance=f[_WM_CLEAR : _WM_CLEAR + 6],
+            b=f[WM_B : WM_B + 6],
+            stroke_margin=f[WM_STROKE : WM_STROKE + 6],
+            u_joint_margin=f[WM_U : WM_U + 6],
+            spherical_joint_margin=f[WM_S : WM_S + 6],
+            condition_number=f[WM_COND, ...],
+            leg_clearance=f[WM_CLEAR : WM_CLEAR + 6],
             clearance_partner=i[0:6],
-            normalized=f[_WM_NORM : _WM_NORM + 6 * len(LIMITS)].reshape(len(LIMITS), 6),
+            normalized=f[WM_NORM : WM_NORM + 6 * len(LIMITS)].reshape(len(LIMITS), 6),
             margin=f[WM_MARGIN, ...],
             limiting=i[6, ...],
             limiting_leg=i[7, ...],
@@ -142,14 +130,14 @@ def workspace_margins(design: HexapodDesign, pose: object, base_pose: object | N
     v6 = batch + (6,)
     return _new(
         WorkspaceReport,
-        b=f[:, _WM_B : _WM_B + 6].reshape(v6),
-        stroke_margin=f[:, _WM_STROKE : _WM_STROKE + 6].reshape(v6),
-        u_joint_margin=f[:, _WM_U : _WM_U + 6].reshape(v6),
-        spherical_joint_margin=f[:, _WM_S : _WM_S + 6].reshape(v6),
-        condition_number=f[:, _WM_COND].reshape(batch),
-        leg_clearance=f[:, _WM_CLEAR : _WM_CLEAR + 6].reshape(v6),
+        b=f[:, WM_B : WM_B + 6].reshape(v6),
+        stroke_margin=f[:, WM_STROKE : WM_STROKE + 6].reshape(v6),
+        u_joint_margin=f[:, WM_U : WM_U + 6].reshape(v6),
+        spherical_joint_margin=f[:, WM_S : WM_S + 6].reshape(v6),
+        condition_number=f[:, WM_COND].reshape(batch),
+        leg_clearance=f[:, WM_CLEAR : WM_CLEAR + 6].reshape(v6),
         clearance_partner=i[:, 0:6].reshape(v6),
-        normalized=f[:, _WM_NORM : _WM_NORM + 6 * len(LIMITS)].reshape(batch + (len(LIMITS), 6)),
+        normalized=f[:, WM_NORM : WM_NORM + 6 * len(LIMITS)].reshape(batch + (len(LIMITS), 6)),
         margin=f[:, WM_MARGIN].reshape(batch),
         limiting=i[:, 6].reshape(batch),
         limiting_leg=i[:, 7].reshape(batch),
@@ -177,7 +165,7 @@ def _margins(design: HexapodDesign, p: np.ndarray, z: np.ndarray | None) -> tupl
     Z = _NO_BASE if z is None else writable(np.ascontiguousarray(z.reshape(n, 6), dtype=float))
     f, i = np.empty((n, WM_SIZE)), np.empty((n, 8), dtype=np.int64)
     if margins_batch(P, Z, design_constants(design), f, i, False):
-        b = f[:, _WM_B : _WM_B + 6].reshape(p.shape)
+        b = f[:, WM_B : WM_B + 6].reshape(p.shape)
         try:
             refuse_zero_length(b)
         except SingularityError as err:
@@ -343,7 +331,7 @@ def require_in_workspace_checked(design: HexapodDesign, p: np.ndarray, z: np.nda
     n = math.prod(p.shape[:-1])
     P = writable(np.ascontiguousarray(p.reshape(n, 6), dtype=float))
     Z = _NO_BASE if z is None else writable(np.ascontiguousarray(z.reshape(n, 6), dtype=float))
-    if _smallest_margins(P, Z, design_constants(design), np.empty(n), True) > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:
+    if smallest_margins_batch(P, Z, design_constants(design), np.empty(n), True) > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:
         return
     check_pose(design, p, z)
 
@@ -353,7 +341,7 @@ def smallest_margins(design: HexapodDesign, pose: np.ndarray, base_pose: np.ndar
     ``(N, 6)`` in {I}, compiled; no input checks."""
     out = np.empty(pose.shape[0])
     P, Z = writable(np.ascontiguousarray(pose, dtype=float)), writable(np.ascontiguousarray(base_pose, dtype=float))
-    _smallest_margins(P, Z, design_constants(design), out, False)
+    smallest_margins_batch(P, Z, design_constants(design), out, False)
     return out
 
 

@@ -1,0 +1,98 @@
+"""One sample of the platform dynamics, compiled (:mod:`hexapod_pin.dynamics.single_call`): the checks, the
+workspace gate and the tree state in one call (:func:`single_sample_state`), and after Pinocchio's ``crba`` and
+``rnea`` the projections and the servo forces in another (:func:`single_sample_terms`, or the accelerations:
+:func:`single_sample_forward`), into one result row laid out by ``_kernels/layout.py``'s ``SD_*``."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .._numbers import MAX_MAGNITUDE
+from .layout import (
+    CI_NQ,
+    CI_NV,
+    SD_COND,
+    SD_F,
+    SD_G,
+    SD_J_P,
+    SD_M,
+    SD_M_B,
+    SD_MOMENTS,
+    WM_MARGIN,
+    WM_SIZE,
+    SD_g,
+)
+from .margins import margins_batch
+from .projections import platform_accelerations, platform_forces_batch, platform_terms
+from .tree import _views, tree_state_poses
+
+
+@njit(cache=True)
+def single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, has_base, check, dc, cf, ci, ws) -> float:
+    """One sample's values checked (every one finite and within ``MAX_MAGNITUDE``, else ``-inf`` is returned at
+    once), its smallest workspace margin (``check``; :func:`~hexapod_pin.kinematics.workspace.margins_batch`, the values
+    of :func:`~hexapod_pin.kinematics.workspace.workspace_margins`) and its tree state with zero accelerations into
+    ``ws`` (:func:`~hexapod_pin._kernels.tree.tree_state_poses`). Returns the margin (``inf`` unchecked), NaN when a leg
+    has zero length."""
+    if _bad6(pose) or _bad6(twist) or _bad6(acc) or _bad6(base_pose) or _bad6(base_twist) or _bad6(base_acc):
+        return -np.inf
+    margin = np.inf
+    if check:
+        f, ints = np.empty((1, WM_SIZE)), np.empty((1, 8), dtype=np.int64)
+        z = base_pose.reshape((1, 6)) if has_base else np.empty((0, 6))
+        margin = np.nan if margins_batch(pose.reshape((1, 6)), z, dc, f, ints, check) else f[0, WM_MARGIN]
+    zero = np.zeros(6)
+    tree_state_poses(pose, twist, zero, base_pose, base_twist, zero, cf, ci, ws)
+    _, _, _, _, _, _, _, legs = _views(ws, ci[CI_NQ], ci[CI_NV])
+    for i in range(6):
+        if not legs[i, 0] > 0.0:
+            margin = np.nan
+    return margin
+
+
+@njit(cache=True)
+def _bad6(x) -> bool:
+    """Whether a value of ``x (6,)`` is NaN, infinite or beyond ``MAX_MAGNITUDE``."""
+    for i in range(6):
+        if not abs(x[i]) <= MAX_MAGNITUDE:
+            return True
+    return False
+
+
+@njit(cache=True)
+def single_sample_terms(ws, ci, M_t, h_t, g_t, gravity, A, A_B, pitch, out) -> None:
+    """The platform dynamics' compiled calls (:func:`hexapod_pin.dynamics.platform.inverse_dynamics`) for one sample of
+    the single-call buffer ``ws``, into ``out (SD_SIZE,)``: ``M, M_B`` (36 each), a copy of ``J_p`` (36), ``G, g, F``
+    and the servo moments ``pitch F`` (6 each), the 1-norm condition number of ``J_p^T``. ``gravity (6,)``: the model's
+    (``up = -gravity[:3]``, see :func:`~hexapod_pin._kernels.projections.platform_terms`)."""
+    _, _, _, S_P, S_B, J_p, _, _ = _views(ws, ci[CI_NQ], ci[CI_NV])
+    M, M_B = out[SD_M : SD_M + 36].reshape((6, 6)), out[SD_M_B : SD_M_B + 36].reshape((6, 6))
+    J = out[SD_J_P : SD_J_P + 36].reshape((6, 6))
+    G, g, F = out[SD_G : SD_G + 6], out[SD_g : SD_g + 6], out[SD_F : SD_F + 6]
+    up = np.empty(3)
+    for i in range(3):
+        up[i] = -gravity[i]
+    platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g)
+    for i in range(6):  # element loops: an array assignment compiles numba's shape-error formatting
+        for j in range(6):
+            J[i, j] = J_p[i, j]
+    cond = out[SD_COND : SD_COND + 1]
+    M3, MB3, J3 = M.reshape((1, 6, 6)), M_B.reshape((1, 6, 6)), J.reshape((1, 6, 6))
+    G2, g2, F2 = G.reshape((1, 6)), g.reshape((1, 6)), F.reshape((1, 6))
+    platform_forces_batch(M3, MB3, G2, g2, A.reshape((1, 6)), A_B.reshape((1, 6)), J3, F2, cond)
+    for i in range(6):
+        out[SD_MOMENTS + i] = pitch * F[i]
+
+
+@njit(cache=True)
+def single_sample_forward(ws, ci, M_t, h_t, g_t, gravity, tau, A_B, moving, pitch, terms, out) -> bool:
+    """:func:`forward_dynamics` of one sample of the single-call buffer ``ws``: :func:`single_sample_terms` into
+    ``terms (SD_SIZE,)`` (its condition number for the singular-``J_p`` check), then
+    :func:`~hexapod_pin._kernels.projections.platform_accelerations` into ``out (1, 6)``; ``False`` if ``M`` is exactly
+    singular."""
+    single_sample_terms(ws, ci, M_t, h_t, g_t, gravity, np.zeros(6), A_B, pitch, terms)  # not _ZERO_6: read-only here
+    M, M_B = terms[SD_M : SD_M + 36].reshape((1, 6, 6)), terms[SD_M_B : SD_M_B + 36].reshape((1, 6, 6))
+    J = terms[SD_J_P : SD_J_P + 36].reshape((1, 6, 6))
+    G, g = terms[SD_G : SD_G + 6].reshape((1, 6)), terms[SD_g : SD_g + 6].reshape((1, 6))
+    return platform_accelerations(M, M_B, G, g, J, tau.reshape((1, 6)), pitch, A_B.reshape((1, 6)), moving, out)
