@@ -7,17 +7,52 @@ related to the angle rates by ``omega = E(phi) @ phi_dot`` with
 singular at ``beta = +-90 deg`` (the paper's first kind of singularity).
 
 All functions take a leading batch shape ``(...)``; angles in [rad].
+
+The conversions (Cardan angles to and from rotations, quaternions to and from rotations, the exponential) are
+thin checked wrappers of the package's one implementation of each formula, the compiled kernels of
+:mod:`hexapod_pin._kernels.rotations` that the tree state, the plant, the controller and the forward kinematics
+call too (one compiled loop over the batch: :func:`~hexapod_pin._kernels.rotations.convert_batch`). The numpy
+formulas they replaced are the tests' oracles (``tests/rotations_oracle.py``).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._checks import as_array
-from .errors import SingularityError
+from ._kernels.rotations import (
+    TO_CARDAN,
+    TO_EXP3,
+    TO_QUATERNION,
+    TO_ROTATION_FROM_CARDAN,
+    TO_ROTATION_FROM_QUATERNION,
+    convert_batch,
+)
+from .errors import InputError, SingularityError
 
 #: |cos(beta)| below which the Cardan rate map is treated as singular; beta within ~1e-4 deg of +-90 deg.
 CARDAN_SINGULAR_COS = 1e-6
+
+
+def _convert(kind: int, x: np.ndarray, tail: tuple[int, ...], tail_out: tuple[int, ...]) -> tuple[np.ndarray, float]:
+    """``convert_batch`` over the batch of ``x (..., *tail)``: the results ``(..., *tail_out)`` and its return."""
+    batch = x.shape[: x.ndim - len(tail)]
+    flat = np.ascontiguousarray(x, dtype=np.float64).reshape(-1, math.prod(tail))
+    if not flat.flags.writeable:  # one specialisation of the kernel: writable arrays only
+        flat = flat.copy()
+    out = np.empty((flat.shape[0], math.prod(tail_out)))
+    worst = convert_batch(kind, flat, out)
+    return out.reshape(batch + tail_out), worst
+
+
+def _unchecked(x: object, name: str, tail: tuple[int, ...]) -> np.ndarray:
+    """``x`` as a float array of trailing shape ``tail`` (an :class:`InputError` else); its values are not checked."""
+    a = np.asarray(x, dtype=float)
+    if a.ndim < len(tail) or a.shape[a.ndim - len(tail) :] != tail:
+        raise InputError(f"{name}: expected shape (..., {', '.join(map(str, tail))}), got {a.shape}")
+    return a
 
 
 def rotation_matrix(angles: np.ndarray) -> np.ndarray:
@@ -29,19 +64,7 @@ def rotation_matrix(angles: np.ndarray) -> np.ndarray:
         Rotation matrices, shape ``(..., 3, 3)``, mapping {M} coordinates to {I} coordinates.
     """
     a = as_array(angles, "angles", (3,))
-    ca, cb, cg = np.cos(a[..., 0]), np.cos(a[..., 1]), np.cos(a[..., 2])
-    sa, sb, sg = np.sin(a[..., 0]), np.sin(a[..., 1]), np.sin(a[..., 2])
-    R = np.empty(a.shape[:-1] + (3, 3))
-    R[..., 0, 0] = cb * cg
-    R[..., 0, 1] = -cb * sg
-    R[..., 0, 2] = sb
-    R[..., 1, 0] = ca * sg + sa * sb * cg
-    R[..., 1, 1] = ca * cg - sa * sb * sg
-    R[..., 1, 2] = -sa * cb
-    R[..., 2, 0] = sa * sg - ca * sb * cg
-    R[..., 2, 1] = sa * cg + ca * sb * sg
-    R[..., 2, 2] = ca * cb
-    return R
+    return _convert(TO_ROTATION_FROM_CARDAN, a, (3,), (3, 3))[0]
 
 
 def cardan_angles(R: np.ndarray) -> np.ndarray:
@@ -51,13 +74,9 @@ def cardan_angles(R: np.ndarray) -> np.ndarray:
         SingularityError: at ``beta = +-90 deg`` where alpha and gamma are not separable.
     """
     R = as_array(R, "R", (3, 3))
-    cb = np.hypot(R[..., 0, 0], R[..., 0, 1])
-    if np.any(cb < CARDAN_SINGULAR_COS):
-        raise SingularityError("cardan", f"beta = +-90 deg (cos(beta) = {float(np.min(cb)):.2e})")
-    out = np.empty(R.shape[:-2] + (3,))
-    out[..., 0] = np.arctan2(-R[..., 1, 2], R[..., 2, 2])
-    out[..., 1] = np.arctan2(R[..., 0, 2], cb)
-    out[..., 2] = np.arctan2(-R[..., 0, 1], R[..., 0, 0])
+    out, cb = _convert(TO_CARDAN, R, (3, 3), (3,))
+    if cb < CARDAN_SINGULAR_COS:
+        raise SingularityError("cardan", f"beta = +-90 deg (cos(beta) = {cb:.2e})")
     return out
 
 
@@ -124,16 +143,11 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 
 def exp_so3(theta: np.ndarray) -> np.ndarray:
-    """Rodrigues' formula: rotation by the rotation vector ``theta`` [rad], shape ``(..., 3)`` -> ``(..., 3, 3)``."""
-    theta = np.asarray(theta, dtype=float)
-    angle = np.linalg.norm(theta, axis=-1)[..., None, None]
-    K = skew(theta)
-    small = angle < 1e-8
-    safe = np.where(small, 1.0, angle)
-    # Taylor series below 1e-8 rad: sin(x)/x = 1 - x^2/6, (1 - cos x)/x^2 = 1/2 - x^2/24, exact in double.
-    c1 = np.where(small, 1.0 - angle**2 / 6.0, np.sin(safe) / safe)
-    c2 = np.where(small, 0.5 - angle**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
-    return np.eye(3) + c1 * K + c2 * (K @ K)
+    """Rodrigues' formula: rotation by the rotation vector ``theta`` [rad], shape ``(..., 3)`` -> ``(..., 3, 3)``.
+
+    Below 1e-8 rad the series ``sin(x)/x = 1 - x^2/6``, ``(1 - cos x)/x^2 = 1/2 - x^2/24`` (exact in double).
+    """
+    return _convert(TO_EXP3, _unchecked(theta, "theta", (3,)), (3,), (3, 3))[0]
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -149,43 +163,9 @@ def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
     Shepperd's method: the largest of ``w, x, y, z`` is computed from the trace, the others from off-diagonal
     sums, so no branch loses precision.
     """
-    R = np.asarray(R, dtype=float)
-    tr = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
-    d = np.stack([tr, R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]], axis=-1)
-    k = np.argmax(d, axis=-1)
-    q = np.empty((*R.shape[:-2], 4))  # (w, x, y, z) during the computation
-    s = np.sqrt(np.maximum(1.0 + 2.0 * np.take_along_axis(d, k[..., None], -1)[..., 0] - tr, 0.0)) * 2.0
-    r21, r12 = R[..., 2, 1], R[..., 1, 2]
-    r02, r20 = R[..., 0, 2], R[..., 2, 0]
-    r10, r01 = R[..., 1, 0], R[..., 0, 1]
-    if np.all(k == 0):  # the usual case (rotations within 90 deg of identity): one branch, no masking
-        q = np.stack([0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s], -1)
-    else:
-        cases = [
-            np.stack([0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s], -1),
-            np.stack([(r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s], -1),
-            np.stack([(r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s], -1),
-            np.stack([(r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s], -1),
-        ]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            for j, c in enumerate(cases):
-                q = np.where((k == j)[..., None], c, q)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    q = np.where(q[..., :1] < 0.0, -q, q)
-    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+    return _convert(TO_QUATERNION, _unchecked(R, "R", (3, 3)), (3, 3), (4,))[0]
 
 
 def matrix_from_quaternion(quat: np.ndarray) -> np.ndarray:
     """Rotations ``(..., 3, 3)`` of unit quaternions ``(..., 4)`` in Pinocchio's ``(x, y, z, w)`` order."""
-    x, y, z, w = (np.asarray(quat, dtype=float)[..., i] for i in range(4))
-    R = np.empty(np.shape(x) + (3, 3))
-    R[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    R[..., 0, 1] = 2 * (x * y - z * w)
-    R[..., 0, 2] = 2 * (x * z + y * w)
-    R[..., 1, 0] = 2 * (x * y + z * w)
-    R[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    R[..., 1, 2] = 2 * (y * z - x * w)
-    R[..., 2, 0] = 2 * (x * z - y * w)
-    R[..., 2, 1] = 2 * (y * z + x * w)
-    R[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
+    return _convert(TO_ROTATION_FROM_QUATERNION, _unchecked(quat, "quat", (4,)), (4,), (3, 3))[0]

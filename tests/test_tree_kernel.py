@@ -5,25 +5,25 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+import rotations_oracle as oracle
 from conftest import sample_workspace_poses
 from tree_state_oracle import tree_state_numpy
 
 from hexapod_pin import HexapodModel, InputError
-from hexapod_pin._kernels.control import log3, pd_command
+from hexapod_pin._kernels.control import pd_command
+from hexapod_pin._kernels.rotations import log3, quaternion_from_rotation, rotation_from_cardan
 from hexapod_pin._kernels.tree import (
     LEG_B,
     LEG_B_DOT,
     LEG_SPHERICAL,
     LEG_THETA1,
     LEG_THETA2,
-    _quaternion,
-    rotation_from_cardan,
 )
 from hexapod_pin.dynamics import newton_euler
 from hexapod_pin.dynamics import platform as dynamics
 from hexapod_pin.dynamics.sample_dynamics import SampleDynamics
 from hexapod_pin.kinematics.inverse import inverse_kinematics
-from hexapod_pin.rotations import quaternion_from_matrix, rotation_matrix
+from hexapod_pin.rotations import rotation_matrix
 
 #: Exact formulas on both sides; round-off is amplified by 1/P (~200) on the helical coordinates.
 REL_TOL = 1e-11
@@ -85,18 +85,18 @@ def test_sample_state_fills_every_output_like_the_batch(design, moving_base):
 def test_compiled_quaternion_matches_numpy_on_every_branch():
     rng = np.random.default_rng(62)
     # Rotations near each of Shepperd's four branches (angle close to pi about x, y, z, and small ones).
-    mats = [rotation_matrix(rng.uniform(-0.3, 0.3, 3))]
+    mats = [oracle.rotation_matrix(rng.uniform(-0.3, 0.3, 3))]
     for axis in np.eye(3):
         mats.append(pin.exp3((np.pi - 0.05) * axis + rng.uniform(-0.02, 0.02, 3)))
     mats += [pin.exp3(rng.uniform(-3, 3, 3)) for _ in range(50)]
     out = np.empty(4)
     for R in mats:
-        _quaternion(np.ascontiguousarray(R), out, 0)
-        assert np.max(np.abs(out - quaternion_from_matrix(R))) < 1e-15
+        quaternion_from_rotation(np.ascontiguousarray(R), out, 0)
+        assert np.max(np.abs(out - oracle.quaternion_from_matrix(R))) < 1e-15
     R = np.empty((3, 3))
     ang = rng.uniform(-1, 1, 3)
     rotation_from_cardan(ang, R)
-    assert np.max(np.abs(R - rotation_matrix(ang))) < 1e-16
+    assert np.max(np.abs(R - oracle.rotation_matrix(ang))) < 1e-16
 
 
 @pytest.mark.parametrize("spindle", ["mimic", "helical"])

@@ -20,13 +20,12 @@ from .layout import (
 )
 from .linalg6 import solve_spd6
 from .projections import mass_times, platform_transpose_times
+from .rotations import cardan_from_rotation, quaternion_to_rotation
 from .tree import (
     LEG_B,
     LEG_B_DOT,
     _views,
-    cardan_from_rotation,
     closure_error,
-    quaternion_to_rotation,
     tree_state_packed,
     within_limits,
     workspace_offsets,
@@ -231,7 +230,7 @@ def rk_observe(rk, ws, cf, ci, R, k, pose, twist, b, closure) -> float:
     p = pose[k]
     for i in range(3):
         p[i] = rk[RK_X + i]
-    cb = cardan_from_rotation(R, p)
+    cb = cardan_from_rotation(R, p, 3)
     for i in range(6):
         twist[k, i] = rk[RK_V + i]
     nq, nv = ci[CI_NQ], ci[CI_NV]
@@ -275,7 +274,7 @@ def rk_pose_twist(rk, R, out) -> float:
     quaternion_to_rotation(rk, RK_X + 3, R)
     for i in range(3):
         out[i] = rk[RK_X + i]
-    cb = cardan_from_rotation(R, out)
+    cb = cardan_from_rotation(R, out, 3)
     for i in range(6):
         out[6 + i] = rk[RK_V + i]
     return cb

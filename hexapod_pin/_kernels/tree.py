@@ -17,9 +17,10 @@ the rates above; differentiating with ``A = A_B = 0``: ``s_dot = e_ddot - omega_
 ``x_L_dot = omega_L x x_L`` (the same for ``y_L``) and
 ``theta1_ddot = -(y_L_dot . s + y_L . s_dot) / c2 + theta1_dot theta2_dot tan(theta2)``.
 
-Also here: the rotation and quaternion conversions the kernel needs, the tree's own forward map of the joint
-coordinates (:func:`closure_error`), the limit test on the kernel's per-leg values (:func:`within_limits`), and
-the packed entry points of the real-time loops (:func:`tree_state_poses`, :func:`tree_state_packed`).
+Also here: the tree's own forward map of the joint coordinates (:func:`closure_error`), the limit test on the
+kernel's per-leg values (:func:`within_limits`), and the packed entry points of the real-time loops
+(:func:`tree_state_poses`, :func:`tree_state_packed`); the rotation and quaternion conversions are
+:mod:`hexapod_pin._kernels.rotations`.
 :mod:`hexapod_pin._kernels.projections`, :mod:`~hexapod_pin._kernels.control` and
 :mod:`~hexapod_pin._kernels.plant_step` build the controller's and the plant's compiled steps on them.
 
@@ -45,6 +46,7 @@ from .layout import (
     indices,
     workspace_offsets,
 )
+from .rotations import quaternion_from_rotation, quaternion_to_rotation, rotation_from_cardan
 
 #: Columns of the per-leg output ``legs``: length [m], U-joint angles [rad], spherical cone angle [rad], b_dot [m/s].
 LEG_B, LEG_THETA1, LEG_THETA2, LEG_SPHERICAL, LEG_B_DOT = range(5)
@@ -56,48 +58,10 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @njit(cache=True)
-def rotation_from_cardan(angles: np.ndarray, R: np.ndarray) -> None:
-    """``R = Rx(alpha) Ry(beta) Rz(gamma)`` into ``R`` ``(3, 3)`` (as :func:`hexapod_pin.rotations.rotation_matrix`)."""
-    ca, cb, cg = math.cos(angles[0]), math.cos(angles[1]), math.cos(angles[2])
-    sa, sb, sg = math.sin(angles[0]), math.sin(angles[1]), math.sin(angles[2])
-    R[0, 0] = cb * cg
-    R[0, 1] = -cb * sg
-    R[0, 2] = sb
-    R[1, 0] = ca * sg + sa * sb * cg
-    R[1, 1] = ca * cg - sa * sb * sg
-    R[1, 2] = -sa * cb
-    R[2, 0] = sa * sg - ca * sb * cg
-    R[2, 1] = sa * cg + ca * sb * sg
-    R[2, 2] = ca * cb
-
-
-@njit(cache=True)
-def _quaternion(R: np.ndarray, out: np.ndarray, k: int) -> None:
-    """Unit quaternion ``(x, y, z, w)`` of ``R`` into ``out[k:k+4]``, ``w >= 0`` (Shepperd's method)."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr >= R[0, 0] and tr >= R[1, 1] and tr >= R[2, 2]:
-        s = 2.0 * math.sqrt(max(1.0 + tr, 0.0))
-        w, x, y, z = 0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s
-    elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
-        s = 2.0 * math.sqrt(max(1.0 + 2.0 * R[0, 0] - tr, 0.0))
-        w, x, y, z = (R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s
-    elif R[1, 1] >= R[2, 2]:
-        s = 2.0 * math.sqrt(max(1.0 + 2.0 * R[1, 1] - tr, 0.0))
-        w, x, y, z = (R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s
-    else:
-        s = 2.0 * math.sqrt(max(1.0 + 2.0 * R[2, 2] - tr, 0.0))
-        w, x, y, z = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    if w < 0.0:
-        n = -n
-    out[k], out[k + 1], out[k + 2], out[k + 3] = x / n, y / n, z / n, w / n
-
-
-@njit(cache=True)
 def _free_flyer(R, t, V, A, iq, iv, q, v, a, S) -> None:
     """A free-flyer's ``q``, local ``v``, ``a`` and its rows ``S[iv:iv+6] = diag(R^T, R^T)``."""
     q[iq], q[iq + 1], q[iq + 2] = t[0], t[1], t[2]
-    _quaternion(R, q, iq + 3)
+    quaternion_from_rotation(R, q, iq + 3)
     for i in range(3):
         vl = R[0, i] * V[0] + R[1, i] * V[1] + R[2, i] * V[2]
         wl = R[0, i] * V[3] + R[1, i] * V[4] + R[2, i] * V[5]
@@ -314,32 +278,6 @@ def tree_state_cardan_batch(pose, V, A, base_pose, V_B, A_B, cf, ci, q, v, a, S_
 
 
 @njit(cache=True)
-def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
-    """``R (3, 3)`` of the unit quaternion ``x[k:k+4] = (qx, qy, qz, qw)``."""
-    qx, qy, qz, qw = x[k], x[k + 1], x[k + 2], x[k + 3]
-    R[0, 0] = 1.0 - 2.0 * (qy * qy + qz * qz)
-    R[0, 1] = 2.0 * (qx * qy - qz * qw)
-    R[0, 2] = 2.0 * (qx * qz + qy * qw)
-    R[1, 0] = 2.0 * (qx * qy + qz * qw)
-    R[1, 1] = 1.0 - 2.0 * (qx * qx + qz * qz)
-    R[1, 2] = 2.0 * (qy * qz - qx * qw)
-    R[2, 0] = 2.0 * (qx * qz - qy * qw)
-    R[2, 1] = 2.0 * (qy * qz + qx * qw)
-    R[2, 2] = 1.0 - 2.0 * (qx * qx + qy * qy)
-
-
-@njit(cache=True)
-def cardan_from_rotation(R: np.ndarray, pose: np.ndarray) -> float:
-    """Cardan angles of ``R`` into ``pose[3:6]`` (as :func:`hexapod_pin.rotations.cardan_angles`); returns
-    ``cos(beta)`` so that the caller can refuse the singularity at ``beta = +-90 deg``."""
-    cb = math.hypot(R[0, 0], R[0, 1])
-    pose[3] = math.atan2(-R[1, 2], R[2, 2])
-    pose[4] = math.atan2(R[0, 2], cb)
-    pose[5] = math.atan2(-R[0, 1], R[0, 0])
-    return cb
-
-
-@njit(cache=True)
 def closure_error(
     q, platform_anchors, base_anchors, R_BU, leg_length_min, stroke_scale, helical, leg_q, pq, bq
 ) -> float:
@@ -441,10 +379,7 @@ __all__ = [
     "LEG_SPHERICAL",
     "LEG_THETA1",
     "LEG_THETA2",
-    "cardan_from_rotation",
     "closure_error",
-    "quaternion_to_rotation",
-    "rotation_from_cardan",
     "tree_state",
     "tree_state_batch",
     "tree_state_cardan_batch",

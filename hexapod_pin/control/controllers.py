@@ -35,15 +35,16 @@ import pinocchio as pin
 
 from .._checks import as_array, as_positive, as_scalar, as_vectors, as_vectors_quick, require_finite, writable
 from .._kernels.control import pd_command
+from .._kernels.control import pose_error as pose_error_kernel
 from .._kernels.projections import add_body_velocity_terms, servo_moments_from_tree
-from .._kernels.tree import rotation_from_cardan, tree_state_poses
+from .._kernels.rotations import rotation_from_cardan
+from .._kernels.tree import tree_state_poses
 from ..design.hexapod import MAX_NAME_LENGTH, HexapodDesign, RigidBody
 from ..dynamics.platform import platform_dynamics
 from ..dynamics.result import DynamicsResult
 from ..dynamics.sample_dynamics import SampleDynamics
 from ..errors import InputError, InputTypeError
 from ..model.hexapod_model import HexapodModel
-from ..rotations import rotation_matrix
 from ..states import accepts_states
 
 #: The default control rate [Hz], usual for such drives.
@@ -343,10 +344,15 @@ def _vector(x: object, name: str) -> np.ndarray:
 
 
 def pose_error(reference_pose: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    """``[t_ref - t; log(R_ref R^T)]`` ``(6,)``: position error and rotation vector in {I} [m, rad]."""
-    R_ref = rotation_matrix(reference_pose[3:])
-    R = rotation_matrix(pose[3:])
-    return np.concatenate([reference_pose[:3] - pose[:3], pin.log3(R_ref @ R.T)])  # log3: accurate up to pi
+    """``[t_ref - t; log(R_ref R^T)]`` ``(6,)``: position error and rotation vector in {I} [m, rad].
+
+    The controller's own formula (:func:`hexapod_pin._kernels.control.pose_error`, the one :meth:`Controller.update`
+    compiles into its PD command); its ``log3`` is accurate up to pi (a test holds it against Pinocchio's).
+    """
+    ref, p = as_vectors(("reference_pose", "pose"), (reference_pose, pose))
+    e = np.empty(6)
+    pose_error_kernel(writable(np.ascontiguousarray(ref)), writable(np.ascontiguousarray(p)), e)
+    return e
 
 
 class Controller:

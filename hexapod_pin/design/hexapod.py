@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .._kernels.rotations import rotation_from_cardan
 from ..errors import DesignError
 from ._values import _array, _positive, _real, _shown
 
@@ -48,14 +49,6 @@ MIN_ANCHOR_DISTANCE = 1e-4
 #: Accepted ball-screw leads [m/rev]: real ones are 1e-4 to 0.1; beyond these bounds the pitch's powers (the
 #: reflected mass ``C / P^2``, the helical joint's ``1 / P``) under- or overflow.
 SCREW_LEAD_RANGE = (1e-6, 10.0)
-
-
-def _rotation_xyz(a: float, b: float, g: float) -> np.ndarray:
-    ca, sa, cb, sb, cg, sg = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(g), math.sin(g)
-    Rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
-    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
-    Rz = np.array([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]])
-    return Rx @ Ry @ Rz
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,7 +227,8 @@ class HexapodDesign:
     @cached_property
     def home_rotation(self) -> np.ndarray:
         """``R_BM`` at the home pose, shape ``(3, 3)``."""
-        R = _rotation_xyz(*self.home_pose[3:])
+        R = np.empty((3, 3))
+        rotation_from_cardan(np.array(self.home_pose[3:], dtype=float), R)  # the package's one Cardan formula
         R.setflags(write=False)
         return R
 

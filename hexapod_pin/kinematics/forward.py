@@ -24,7 +24,7 @@ from numba import njit
 
 from .._checks import as_array_quick, as_count, as_positive, broadcast_batch, require_design
 from .._kernels.linalg6 import lu_factor6, lu_solve6
-from .._kernels.tree import cardan_from_rotation, rotation_from_cardan
+from .._kernels.rotations import cardan_from_rotation, rotate, rotation_from_cardan
 from ..design.hexapod import HexapodDesign
 from ..errors import AssemblyModeError, ConvergenceError, InputError, SingularityError, WorkspaceError
 from ..rotations import CARDAN_SINGULAR_COS, cardan_angles, rotation_matrix
@@ -255,31 +255,6 @@ def _raise_failures(status, at, cond, det, iters, res, tol, batch) -> None:
 
 
 @njit(cache=True)
-def _rotate(theta, R) -> None:
-    """``R <- exp(theta^) R`` (Rodrigues, with ``rotations.exp_so3``'s series below 1e-8 rad)."""
-    angle = math.sqrt(theta[0] ** 2 + theta[1] ** 2 + theta[2] ** 2)
-    if angle < 1e-8:
-        c1, c2 = 1.0 - angle**2 / 6.0, 0.5 - angle**2 / 24.0
-    else:
-        c1, c2 = math.sin(angle) / angle, (1.0 - math.cos(angle)) / angle**2
-    K, E = np.empty((3, 3)), np.empty((3, 3))  # plain loops: numba's np.dot (BLAS) costs seconds to compile
-    K[0, 0], K[0, 1], K[0, 2] = 0.0, -theta[2], theta[1]
-    K[1, 0], K[1, 1], K[1, 2] = theta[2], 0.0, -theta[0]
-    K[2, 0], K[2, 1], K[2, 2] = -theta[1], theta[0], 0.0
-    for i in range(3):
-        for j in range(3):
-            kk = K[i, 0] * K[0, j] + K[i, 1] * K[1, j] + K[i, 2] * K[2, j]
-            E[i, j] = ((1.0 if i == j else 0.0) + c1 * K[i, j]) + c2 * kk
-    for j in range(3):
-        r0, r1, r2 = R[0, j], R[1, j], R[2, j]
-        for i in range(3):
-            K[i, j] = E[i, 0] * r0 + E[i, 1] * r1 + E[i, 2] * r2
-    for i in range(3):
-        for j in range(3):
-            R[i, j] = K[i, j]
-
-
-@njit(cache=True)
 def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, max_trans, max_rot, cardan_cos,
             R, pose, cb, iters, res, det, status, at, cond) -> int:  # fmt: skip
     """The Newton iteration of :func:`forward_kinematics` per sample, compiled.
@@ -364,14 +339,14 @@ def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, ma
             for i in range(3):
                 t[k, i] += s * step[i]
                 step[3 + i] *= s
-            _rotate(step[3:], R[k])
+            rotate(step[3:], R[k])
             iters[k] += 1
         if crossed >= 0 and status[k] != _ZERO_LENGTH:
             if status[k] == _CONVERGED:
                 status[k], at[k], cond[k] = _MODE_CHANGE, crossed, sign0  # cond holds the guess's sign here
             else:
                 status[k], at[k] = _NOT_CONVERGED, crossed
-        cb[k] = cardan_from_rotation(R[k], pose[k])
+        cb[k] = cardan_from_rotation(R[k], pose[k], 3)
         for j in (3, 5):
             pose[k, j] += 2.0 * np.pi * np.round((guess[k, j] - pose[k, j]) / (2.0 * np.pi))
         if status[k] != _CONVERGED:

@@ -35,7 +35,7 @@ from numba import njit
 
 from .._checks import broadcast_batch, check_pose_array, require_design
 from .._kernels.interference import leg_clearances_kernel
-from .._kernels.tree import rotation_from_cardan
+from .._kernels.rotations import rotation_from_cardan
 from ..description.urdf import plate_cylinders
 from ..design.hexapod import HexapodDesign
 

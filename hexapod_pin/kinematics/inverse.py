@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from .._checks import as_array, broadcast_batch, check_pose_array, require_design, writable
-from .._kernels.tree import rotation_from_cardan
+from .._kernels.rotations import rotation_from_cardan
 from ..design.hexapod import HexapodDesign
 from ..errors import SingularityError
 from ..rotations import angular_velocity_matrix, cross

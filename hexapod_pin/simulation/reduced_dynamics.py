@@ -19,10 +19,7 @@ from .._kernels.plant_step import (
     rk_rates,
     tree_state_rk,
 )
-from .._kernels.tree import (
-    cardan_from_rotation,
-    quaternion_to_rotation,
-)
+from .._kernels.rotations import cardan_from_rotation, quaternion_to_rotation
 from ..kinematics.workspace import limit_bounds
 from ..model.hexapod_model import HexapodModel
 from ..rotations import (
@@ -79,7 +76,7 @@ class ReducedDynamics:
             x, V = self.platform(q, v)
             quaternion_to_rotation(x, 3, self._R)
             out[:3], out[6:] = x[:3], V
-            cb = cardan_from_rotation(self._R, out)
+            cb = cardan_from_rotation(self._R, out, 3)
         if cb < CARDAN_SINGULAR_COS:
             cardan_angles(self._R)  # raises the SingularityError with its message
         return out[:6], out[6:]
