@@ -9,6 +9,11 @@ One step per control sample (:meth:`StateEstimator.step`):
    kinematics from the quantised leg lengths), times the steady-state gain ``K``; the attitudes are corrected
    multiplicatively, ``R <- exp(dtheta) R``.
 
+The attitudes' ``exp`` and ``log`` are Pinocchio's (``pin.exp3``, ``pin.log3``), not the compiled ones of
+:mod:`hexapod_pin._kernels.rotations` that the controller uses: the estimator's closed loop (1 um encoder
+quantisation) carries a round-off difference up to micrometres, and with the compiled pair the ladder's rung 4e
+gave a servo peak of 3.0527 N m instead of its recorded 3.0554 (``docs/control.md``; issue 12).
+
 :meth:`StateEstimator.measurement` gives the controller its state, optionally predicted ``ahead`` samples (a
 computation delay): the platform's pose and twist, the base's pose, twist and acceleration, all in {I}.
 """
@@ -18,9 +23,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 
 from .._checks import as_count, as_non_negative, as_positive
-from .._kernels.rotations import cardan_from_rotation, log3, rotate
+from .._kernels.rotations import cardan_from_rotation
 from ..control.controllers import Measurement
 from ..control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, STANDARD_GRAVITY
 from ..design.hexapod import HexapodDesign
@@ -116,19 +122,16 @@ class StateEstimator:
         x[self._BW], x[self._BAL] = m.base_twist[3:], m.base_acceleration[3:]
         x[self._PP], x[self._PV], x[self._PW] = m.pose[:3], m.twist[:3], m.twist[3:]
         self.R_B, self.R_P = rotation_matrix(m.base_pose[3:]), rotation_matrix(m.pose[3:])
-        log3(self.R_B, x, self._BT.start)  # the package's compiled log3 (hexapod_pin._kernels.rotations)
-        log3(self.R_P, x, self._PT.start)
+        x[self._BT], x[self._PT] = pin.log3(self.R_B), pin.log3(self.R_P)
         self.x = x
         self.t = float(m.t)
         self._encoders = EncoderPose(self.design, self.R_B.T @ self.R_P, self.R_B.T @ (m.pose[:3] - m.base_pose[:3]))
 
     def _predict(self, x: np.ndarray, R_B: np.ndarray, R_P: np.ndarray):
         xn = self._Phi @ x
-        R_B, R_P = R_B.copy(), R_P.copy()  # R <- exp(dtheta^) R in place, on copies (the caller keeps its own)
-        rotate(xn[self._BT] - x[self._BT], R_B)
-        rotate(xn[self._PT] - x[self._PT], R_P)
-        log3(R_B, xn, self._BT.start)
-        log3(R_P, xn, self._PT.start)
+        R_B = pin.exp3(xn[self._BT] - x[self._BT]) @ R_B
+        R_P = pin.exp3(xn[self._PT] - x[self._PT]) @ R_P
+        xn[self._BT], xn[self._PT] = pin.log3(R_B), pin.log3(R_P)
         return xn, R_B, R_P
 
     def step(self, r: Readings) -> None:
@@ -150,14 +153,13 @@ class StateEstimator:
         res[3:6] = R_B @ r.base_accel - (x[self._BA] - g)
         res[6:9] = R_P @ r.platform_gyro - x[self._PW]
         res[9:12] = R_P @ r.platform_accel - (x[self._PA] - g)
-        log3(np.ascontiguousarray(R_B @ R_rel @ R_P.T), res, 12)
+        res[12:15] = pin.log3(R_B @ R_rel @ R_P.T)
         res[15:18] = R_B @ t_rel - (x[self._PP] - x[self._BP])
         dx = self._K @ res
         x += dx
-        rotate(dx[self._BT], R_B)  # R_B, R_P: _predict's own copies
-        rotate(dx[self._PT], R_P)
-        log3(R_B, x, self._BT.start)
-        log3(R_P, x, self._PT.start)
+        R_B = pin.exp3(dx[self._BT]) @ R_B
+        R_P = pin.exp3(dx[self._PT]) @ R_P
+        x[self._BT], x[self._PT] = pin.log3(R_B), pin.log3(R_P)
         self.x, self.R_B, self.R_P = x, R_B, R_P
         self.t = float(r.t)
 

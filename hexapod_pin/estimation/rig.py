@@ -20,10 +20,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from .._checks import as_count, as_non_negative, as_positive, as_scalar, as_vectors
 from .._kernels.linalg6 import lu_factor6, lu_solve6
-from .._kernels.rotations import rotate, rotation_from_cardan
+from .._kernels.rotations import rotation_from_cardan
 from ..control.controllers import Measurement
 from ..control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, STANDARD_GRAVITY
 from ..design.hexapod import HexapodDesign
@@ -136,7 +137,7 @@ class EncoderPose:
 
     def __call__(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(R, t)`` of the platform in {B} for the leg lengths ``b (6,)`` [m] (the object's state, updated)."""
-        R, t = self.R.copy(), self.t  # a new R each call: self.R changes only when every step succeeded
+        R, t = self.R, self.t
         for _ in range(self.steps):
             legs_kernel(R, t, self._u, self._anchors, self._b, self._J)
             d = self._d
@@ -147,6 +148,6 @@ class EncoderPose:
             if not math.isfinite(d @ d) or d @ d > 1e-2:  # a jump of 0.1 m or rad in a sample: no pose near
                 raise InputError(f"leg_lengths: no platform pose near the last one fits {b.tolist()}")
             t = t + d[:3]
-            rotate(d[3:], R)  # R <- exp(d^) R in place (the package's compiled exp3)
+            R = pin.exp3(d[3:]) @ R  # Pinocchio's exp3, as the filter's (see hexapod_pin.estimation.filter)
         self.R, self.t = R, t
         return R, t
