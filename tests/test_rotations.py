@@ -149,7 +149,7 @@ def test_the_public_conversions_are_the_kernels_bit_for_bit():
         rotation_from_cardan(a, R)
         assert np.array_equal(R, rotation_matrix(a))
         M = np.ascontiguousarray(M)
-        cb = cardan_from_rotation(M, out, 3)
+        cb = cardan_from_rotation(M, out)
         assert cb == np.hypot(M[0, 0], M[0, 1])
         if cb > 1e-3:
             assert np.array_equal(out[3:], cardan_angles(M))

@@ -230,7 +230,7 @@ def rk_observe(rk, ws, cf, ci, R, k, pose, twist, b, closure) -> float:
     p = pose[k]
     for i in range(3):
         p[i] = rk[RK_X + i]
-    cb = cardan_from_rotation(R, p, 3)
+    cb = cardan_from_rotation(R, p)
     for i in range(6):
         twist[k, i] = rk[RK_V + i]
     nq, nv = ci[CI_NQ], ci[CI_NV]
@@ -274,7 +274,7 @@ def rk_pose_twist(rk, R, out) -> float:
     quaternion_to_rotation(rk, RK_X + 3, R)
     for i in range(3):
         out[i] = rk[RK_X + i]
-    cb = cardan_from_rotation(R, out, 3)
+    cb = cardan_from_rotation(R, out)
     for i in range(6):
         out[6 + i] = rk[RK_V + i]
     return cb

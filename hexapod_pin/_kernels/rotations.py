@@ -9,9 +9,10 @@ and ``exp3`` as the independent references.
 Conventions (paper, section 3; :mod:`hexapod_pin.rotations`): Cardan x-y-z angles, ``R = Rx(alpha) Ry(beta)
 Rz(gamma)``; quaternions in Pinocchio's order ``(x, y, z, w)``; rotation vectors ``theta`` with ``R = exp(theta^)``.
 
-Outputs are written into caller-owned arrays; the scalar functions take an offset ``k`` into a flat output where
-they write a vector. Nothing here checks inputs (the public wrappers do). Plain element loops only: an array
-assignment or ``np.dot`` compiles numba's shape-error formatting or BLAS.
+Outputs are written into caller-owned arrays; most scalar functions take an offset ``k`` into a flat array where
+they read or write a vector, an ``int64`` (a literal offset from another kernel would be a specialisation of its
+own). Nothing here checks inputs (the public wrappers do). Plain element loops only: an array assignment or
+``np.dot`` compiles numba's shape-error formatting or BLAS.
 """
 
 from __future__ import annotations
@@ -39,13 +40,13 @@ def rotation_from_cardan(angles: np.ndarray, R: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def cardan_from_rotation(R: np.ndarray, out: np.ndarray, k: int) -> float:
-    """The Cardan angles of ``R`` into ``out[k:k+3]``, ``beta`` in [-pi/2, pi/2]; returns ``cos(beta)`` so that the
+def cardan_from_rotation(R: np.ndarray, pose: np.ndarray) -> float:
+    """The Cardan angles of ``R`` into ``pose[3:6]``, ``beta`` in [-pi/2, pi/2]; returns ``cos(beta)`` so that the
     caller can refuse the singularity at ``beta = +-90 deg`` (where alpha and gamma are not separable)."""
     cb = math.hypot(R[0, 0], R[0, 1])
-    out[k] = math.atan2(-R[1, 2], R[2, 2])
-    out[k + 1] = math.atan2(R[0, 2], cb)
-    out[k + 2] = math.atan2(-R[0, 1], R[0, 0])
+    pose[3] = math.atan2(-R[1, 2], R[2, 2])
+    pose[4] = math.atan2(R[0, 2], cb)
+    pose[5] = math.atan2(-R[0, 1], R[0, 0])
     return cb
 
 
@@ -170,7 +171,8 @@ TO_EXP3 = 4  # rotation vectors (N, 3) -> R (N, 9)
 def convert_batch(kind: int, x: np.ndarray, out: np.ndarray) -> float:
     """One conversion ``kind`` (``TO_*``) per row of ``x (N, m)`` into ``out (N, n)`` (rotations as rows of 9,
     row-major). Returns the smallest ``cos(beta)`` for ``TO_CARDAN`` (``inf`` for an empty batch), else 0."""
-    R = np.empty((3, 3))
+    R, pose = np.empty((3, 3)), np.empty(6)
+    zero = np.int64(0)  # the offsets' one type (not a literal): the scalar kernels' specialisations are shared
     worst = np.inf
     for k in range(x.shape[0]):
         if kind == TO_ROTATION_FROM_CARDAN or kind == TO_EXP3 or kind == TO_ROTATION_FROM_QUATERNION:
@@ -179,7 +181,7 @@ def convert_batch(kind: int, x: np.ndarray, out: np.ndarray) -> float:
             elif kind == TO_EXP3:
                 exp3(x[k], R)
             else:
-                quaternion_to_rotation(x[k], 0, R)
+                quaternion_to_rotation(x[k], zero, R)
             for i in range(3):
                 for j in range(3):
                     out[k, 3 * i + j] = R[i, j]
@@ -188,9 +190,11 @@ def convert_batch(kind: int, x: np.ndarray, out: np.ndarray) -> float:
                 for j in range(3):
                     R[i, j] = x[k, 3 * i + j]
             if kind == TO_CARDAN:
-                worst = min(worst, cardan_from_rotation(R, out[k], 0))
+                worst = min(worst, cardan_from_rotation(R, pose))
+                for i in range(3):
+                    out[k, i] = pose[3 + i]
             else:
-                quaternion_from_rotation(R, out[k], 0)
+                quaternion_from_rotation(R, out[k], zero)
     return worst if kind == TO_CARDAN else 0.0
 
 

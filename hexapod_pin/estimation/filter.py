@@ -173,8 +173,8 @@ class StateEstimator:
             x, R_B, R_P = self._predict(x, R_B, R_P)
         pose, base_pose = np.empty(6), np.empty(6)
         pose[:3], base_pose[:3] = x[self._PP], x[self._BP]
-        cardan_from_rotation(R_P, pose, 3)
-        cardan_from_rotation(R_B, base_pose, 3)
+        cardan_from_rotation(R_P, pose)
+        cardan_from_rotation(R_B, base_pose)
         return Measurement.unchecked(
             self.t + ahead / self.rate,
             pose,

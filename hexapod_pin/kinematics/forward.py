@@ -346,7 +346,7 @@ def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, ma
                 status[k], at[k], cond[k] = _MODE_CHANGE, crossed, sign0  # cond holds the guess's sign here
             else:
                 status[k], at[k] = _NOT_CONVERGED, crossed
-        cb[k] = cardan_from_rotation(R[k], pose[k], 3)
+        cb[k] = cardan_from_rotation(R[k], pose[k])
         for j in (3, 5):
             pose[k, j] += 2.0 * np.pi * np.round((guess[k, j] - pose[k, j]) / (2.0 * np.pi))
         if status[k] != _CONVERGED:

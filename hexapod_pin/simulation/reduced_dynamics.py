@@ -76,7 +76,7 @@ class ReducedDynamics:
             x, V = self.platform(q, v)
             quaternion_to_rotation(x, 3, self._R)
             out[:3], out[6:] = x[:3], V
-            cb = cardan_from_rotation(self._R, out, 3)
+            cb = cardan_from_rotation(self._R, out)
         if cb < CARDAN_SINGULAR_COS:
             cardan_angles(self._R)  # raises the SingularityError with its message
         return out[:6], out[6:]
