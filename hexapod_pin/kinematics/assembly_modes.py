@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_array, require_design
+from .._kernels.rotations import TO_CARDAN, convert_batch
 from ..design.hexapod import HexapodDesign
 from ..errors import AssemblyModeError, InputError
 from ..rotations import exp_so3, rotation_matrix
@@ -126,11 +127,12 @@ def se3_distance(poses: np.ndarray, pose: np.ndarray, length: float) -> np.ndarr
 
 def _cardan(R: np.ndarray) -> np.ndarray:
     """Cardan angles ``(K, 3)`` of rotations ``(K, 3, 3)``, with no refusal at ``beta = +-90 deg`` (the split of
-    ``alpha`` and ``gamma`` is then arbitrary, and the rotation is still reproduced)."""
-    cb = np.hypot(R[:, 0, 0], R[:, 0, 1])
-    return np.stack(
-        [np.arctan2(-R[:, 1, 2], R[:, 2, 2]), np.arctan2(R[:, 0, 2], cb), np.arctan2(-R[:, 0, 1], R[:, 0, 0])], axis=-1
-    )
+    ``alpha`` and ``gamma`` is then arbitrary, and the rotation is still reproduced): the compiled formula of
+    :func:`~hexapod_pin.rotations.cardan_angles`, whose smallest ``cos(beta)`` is not looked at here."""
+    flat = np.array(R, dtype=float, order="C").reshape(-1, 9)  # a writable copy: the kernel's one specialisation
+    out = np.empty((flat.shape[0], 3))
+    convert_batch(TO_CARDAN, flat, out)
+    return out
 
 
 def _polish(design: HexapodDesign, b: np.ndarray, poses: np.ndarray, base_pose: np.ndarray | None):
