@@ -26,6 +26,7 @@ QUICK = {
     "bench_plant_mujoco": ["--quick"],
     "bench_throughput": ["--quick"],
     "bench_single_call": ["--quick"],
+    "bench_rotations": ["--quick"],
 }
 #: Options of the full run (the default sizes otherwise).
 FULL = {"bench_closed_loop": ["--full"]}
