@@ -1,10 +1,11 @@
 """The rotation formulas, compiled once: Cardan angles, quaternions, the SO(3) exponential and logarithm.
 
 The one implementation of each formula in the package. The kernels (the tree state, the plant's steps, the
-controller's PD command, the forward kinematics' Newton step, the estimator) call the scalar functions here;
+controller's PD command, the forward kinematics' Newton step, the estimator's poses) call the scalar functions here;
 the public, batched functions of :mod:`hexapod_pin.rotations` call :func:`convert_batch`, a loop over them. The
 numpy formulas they replaced live in the tests as oracles (``tests/rotations_oracle.py``), Pinocchio's ``log3``
-and ``exp3`` as the independent references.
+and ``exp3`` as the independent references. The one exception: the state estimator's attitudes keep Pinocchio's
+``exp3`` and ``log3`` (:mod:`hexapod_pin.estimation.filter` says why).
 
 Conventions (paper, section 3; :mod:`hexapod_pin.rotations`): Cardan x-y-z angles, ``R = Rx(alpha) Ry(beta)
 Rz(gamma)``; quaternions in Pinocchio's order ``(x, y, z, w)``; rotation vectors ``theta`` with ``R = exp(theta^)``.
