@@ -170,7 +170,7 @@ def test_compiled_log3_matches_pinocchio_up_to_pi():
         assert np.max(np.abs(out - ref)) <= 1e-10 * max(1.0, np.linalg.norm(ref)), w
 
 
-def test_pd_command_equals_the_numpy_pose_error(design):
+def test_pd_command_equals_the_public_pose_error(design):
     from hexapod_pin.control.controllers import pd_gains, pose_error
 
     rng = np.random.default_rng(66)
