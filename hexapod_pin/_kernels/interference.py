@@ -19,7 +19,7 @@ import math
 
 from numba import njit
 
-from .tree import rotation_from_cardan
+from .rotations import rotation_from_cardan
 
 #: Golden-section iterations: the bracket shrinks to 0.618**60 ~ 3e-13 of the segment (sub-picometre for legs).
 GOLDEN_ITERATIONS = 60

@@ -10,7 +10,7 @@ from numba import njit
 
 from .layout import DC_BASE_ANCHORS, DC_PLATFORM_ANCHORS, DC_SPHERICAL_AXES, DC_U_JOINT_ROTATIONS
 from .legs import cone_angle, u_joint_angles
-from .tree import rotation_from_cardan
+from .rotations import rotation_from_cardan
 
 
 @njit(cache=True)

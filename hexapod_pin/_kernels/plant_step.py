@@ -20,13 +20,12 @@ from .layout import (
 )
 from .linalg6 import solve_spd6
 from .projections import mass_times, platform_transpose_times
+from .rotations import cardan_from_rotation, quaternion_to_rotation
 from .tree import (
     LEG_B,
     LEG_B_DOT,
     _views,
-    cardan_from_rotation,
     closure_error,
-    quaternion_to_rotation,
     tree_state_packed,
     within_limits,
     workspace_offsets,

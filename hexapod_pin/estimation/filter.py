@@ -9,6 +9,11 @@ One step per control sample (:meth:`StateEstimator.step`):
    kinematics from the quantised leg lengths), times the steady-state gain ``K``; the attitudes are corrected
    multiplicatively, ``R <- exp(dtheta) R``.
 
+The attitudes' ``exp`` and ``log`` are Pinocchio's (``pin.exp3``, ``pin.log3``), not the compiled ones of
+:mod:`hexapod_pin._kernels.rotations` that the controller uses: the estimator's closed loop (1 um encoder
+quantisation) carries a round-off difference up to micrometres, and with the compiled pair the ladder's rung 4e
+gave a servo peak of 3.0527 N m instead of its recorded 3.0554 (``docs/control.md``; issue 12).
+
 :meth:`StateEstimator.measurement` gives the controller its state, optionally predicted ``ahead`` samples (a
 computation delay): the platform's pose and twist, the base's pose, twist and acceleration, all in {I}.
 """
@@ -21,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_count, as_non_negative, as_positive
-from .._kernels.tree import cardan_from_rotation
+from .._kernels.rotations import cardan_from_rotation
 from ..control.controllers import Measurement
 from ..control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, STANDARD_GRAVITY
 from ..design.hexapod import HexapodDesign

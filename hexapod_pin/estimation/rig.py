@@ -24,7 +24,7 @@ import pinocchio as pin
 
 from .._checks import as_count, as_non_negative, as_positive, as_scalar, as_vectors
 from .._kernels.linalg6 import lu_factor6, lu_solve6
-from .._kernels.tree import rotation_from_cardan
+from .._kernels.rotations import rotation_from_cardan
 from ..control.controllers import Measurement
 from ..control.sensors import ACCEL_DENSITY_G, GYRO_DENSITY_DEG, STANDARD_GRAVITY
 from ..design.hexapod import HexapodDesign
@@ -148,6 +148,6 @@ class EncoderPose:
             if not math.isfinite(d @ d) or d @ d > 1e-2:  # a jump of 0.1 m or rad in a sample: no pose near
                 raise InputError(f"leg_lengths: no platform pose near the last one fits {b.tolist()}")
             t = t + d[:3]
-            R = pin.exp3(d[3:]) @ R
+            R = pin.exp3(d[3:]) @ R  # Pinocchio's exp3, as the filter's (see hexapod_pin.estimation.filter)
         self.R, self.t = R, t
         return R, t

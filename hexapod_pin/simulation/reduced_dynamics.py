@@ -19,10 +19,7 @@ from .._kernels.plant_step import (
     rk_rates,
     tree_state_rk,
 )
-from .._kernels.tree import (
-    cardan_from_rotation,
-    quaternion_to_rotation,
-)
+from .._kernels.rotations import cardan_from_rotation, quaternion_to_rotation
 from ..kinematics.workspace import limit_bounds
 from ..model.hexapod_model import HexapodModel
 from ..rotations import (
