@@ -5,12 +5,22 @@ A kinematic summary of the design at its home pose, then a short version of the 
 and a one-sample delay) with its isolation in dB next to the paper's 42-59 dB.
 
 Exit status: 0; 1 if the study stopped early on a limit; 2 for an error (one line on stderr); 130 on Ctrl-C.
+
+With an empty numba cache (a new machine, a CI run, a source change), most of the first run is numba compiling the
+kernels, one after the other. The study's kernels are then compiled in a second process, started at once, while
+this one compiles the summary's: that process runs the same study for :data:`WARM_DURATION` seconds, with no
+output, which fills the cache; this one waits for it before its own study, whose kernels it then loads from the
+cache (the same machine code). ``HEXAPOD_PIN_NO_WARM=1`` turns this off; so does a filled cache, a single core or
+``NUMBA_DISABLE_JIT``.
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 from collections.abc import Sequence
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -36,6 +46,11 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.design and args.design_option:
         ap.error("give the design file once (positional or --design)")
     path = args.design or args.design_option
+    with _warming(path, args.duration > 0) as wait_for_warming:
+        return _run(path, args.duration, wait_for_warming)
+
+
+def _run(path: str | None, duration: float, wait_for_warming) -> int:
     design = load_design(path) if path else HexapodDesign.default()
     home = design.home_pose
     legs = inverse_kinematics(design, home)
@@ -56,15 +71,16 @@ def _main(argv: Sequence[str] | None) -> int:
     print(f"smallest normalised workspace margin: {float(ws.margin):.3f} ({ws.limiting_names()})")
     err = float(np.max(np.abs(fk.pose - home)))
     print(f"forward kinematics from a perturbed guess: {int(fk.iterations)} Newton steps, pose error {err:.1e}")
-    if args.duration > 0:
-        return _short_study(design, args.duration)
+    if duration > 0:
+        wait_for_warming()
+        return _short_study(design, duration)
     return 0
 
 
-def _short_study(design: HexapodDesign, duration: float) -> int:
-    from .studies.paper import PAPER, StudyConfig, run_study
+def _study_config(duration: float):
+    from .studies.paper import StudyConfig
 
-    config = StudyConfig(
+    return StudyConfig(
         study="isolation",
         duration=duration,
         clamp_until=duration / 3,
@@ -72,6 +88,12 @@ def _short_study(design: HexapodDesign, duration: float) -> int:
         model="reduced",
         delay_samples=1,
     )
+
+
+def _short_study(design: HexapodDesign, duration: float) -> int:
+    from .studies.paper import PAPER, run_study
+
+    config = _study_config(duration)
     print(
         f"study 1, short: {duration:g} s, legs clamped for {config.clamp_until:.2g} s, then eq. (7) with the reduced "
         "model and a one-sample delay at 1 kHz ..."
@@ -90,6 +112,75 @@ def _short_study(design: HexapodDesign, duration: float) -> int:
         say(f"stopped early: {stop['message']} ({duration:g} s asked for)")
         return EXIT_CHECK_FAILED
     return 0
+
+
+#: Simulated time [s] of the warming process's study: both phases (clamped, then under control) and the records,
+#: so every kernel of the short study (``tests/test_cli.py`` holds the 4 s study to compile nothing new after it).
+WARM_DURATION = 0.03
+#: The longest wait for the warming process [s]; then this process compiles what is left itself.
+WARM_TIMEOUT = 300.0
+
+
+def _study_kernels_cached() -> bool:
+    """Whether the numba cache holds entries (for the current sources) of the study's first and last kernels;
+    True also when that cannot be told, so that nothing is started."""
+    try:
+        from ._kernels.plant_step import rk_observe
+        from ._kernels.tree import tree_state_cardan_batch
+
+        return all(bool(k._cache._cache_file._load_index()) for k in (tree_state_cardan_batch, rk_observe))
+    except Exception:  # numba's private cache API changed, no cache at all: do nothing
+        return True
+
+
+def _warming_wanted() -> bool:
+    if os.environ.get("HEXAPOD_PIN_NO_WARM", "") not in ("", "0"):
+        return False
+    if os.environ.get("NUMBA_DISABLE_JIT", "") not in ("", "0"):
+        return False
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return cores >= 2 and not _study_kernels_cached()
+
+
+@contextmanager
+def _warming(path: str | None, wanted: bool):
+    """Start the warming process (see the module) when the cache is empty; yields the wait for it. The process
+    is ended on the way out if it is still running (an error, Ctrl-C)."""
+    proc = None
+    if wanted and _warming_wanted():
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # this copy of the package, not another
+        code = f"import sys; sys.path.insert(0, {root!r}); from hexapod_pin.__main__ import _warm; _warm({path!r})"
+        try:
+            proc = subprocess.Popen(
+                [sys.executable, "-c", code],
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        except OSError:
+            proc = None
+
+    def wait() -> None:
+        if proc is not None:
+            try:
+                proc.wait(timeout=WARM_TIMEOUT)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+
+    try:
+        yield wait
+    finally:
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def _warm(path: str | None) -> None:
+    """The warming process: the short study for :data:`WARM_DURATION` seconds, its results dropped."""
+    from .studies.paper import run_study
+
+    design = load_design(path) if path else HexapodDesign.default()
+    run_study(_study_config(WARM_DURATION), design)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -226,3 +228,42 @@ def test_the_commands_of_their_own_run_under_hexapod_pin(name, capsys, tmp_path)
     err = capsys.readouterr().err.strip()
     assert "--no-such-option" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+_WARMED = """
+import sys
+from numba.core.registry import CPUDispatcher
+from hexapod_pin import HexapodDesign
+from hexapod_pin.__main__ import _short_study, _study_kernels_cached, _warm
+
+
+def compiled():
+    mods = [m for n, m in list(sys.modules.items()) if n.startswith("hexapod_pin")]
+    return {(m.__name__, k, s) for m in mods for k, d in vars(m).items() if isinstance(d, CPUDispatcher)
+            for s in d.signatures}
+
+
+before = compiled()
+_warm(None)
+warmed = compiled()
+assert _short_study(HexapodDesign.default(), 4.0) == 0
+print(len(warmed - before), _study_kernels_cached(), sorted(map(str, compiled() - warmed)))
+"""
+
+
+def test_the_warming_process_compiles_every_kernel_of_the_short_study():
+    """With an empty numba cache ``python -m hexapod_pin`` compiles its study's kernels in a second process that
+    runs the study for ``WARM_DURATION`` s (``hexapod_pin.__main__``): the 4 s study needs no kernel (nor
+    specialisation) more, and the cache then holds the kernels that tell whether to start that process."""
+    out = subprocess.run([sys.executable, "-c", _WARMED], capture_output=True, text=True, check=True).stdout
+    n, cached, missing = out.strip().splitlines()[-1].split(" ", 2)
+    assert int(n) >= 10 and cached == "True" and missing.strip() == "[]"
+
+
+def test_no_warming_process_when_turned_off(monkeypatch):
+    from hexapod_pin.__main__ import _warming, _warming_wanted
+
+    monkeypatch.setenv("HEXAPOD_PIN_NO_WARM", "1")
+    assert not _warming_wanted()
+    with _warming(None, True) as wait:
+        wait()  # nothing started: returns at once
