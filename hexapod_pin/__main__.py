@@ -53,10 +53,11 @@ def _main(argv: Sequence[str] | None) -> int:
 def _run(path: str | None, duration: float, wait_for_warming) -> int:
     design = load_design(path) if path else HexapodDesign.default()
     home = design.home_pose
+    # the margins first: the warming process, if any, compiles the inverse kinematics meanwhile (its study needs it)
+    ws = workspace_margins(design, home)
+    sing = singularity_measures(design, home)
     legs = inverse_kinematics(design, home)
     J_p = platform_jacobian(design, home, legs=legs)
-    sing = singularity_measures(design, home)
-    ws = workspace_margins(design, home)
     fk = forward_kinematics(design, legs.b, home + np.array([0.01, -0.01, 0.02, 0.02, -0.01, 0.03]))
     np.set_printoptions(precision=6, suppress=True)
     print(
