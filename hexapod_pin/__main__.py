@@ -21,6 +21,7 @@ import subprocess
 import sys
 from collections.abc import Sequence
 from contextlib import contextmanager
+from pathlib import Path
 
 import numpy as np
 
@@ -123,14 +124,21 @@ WARM_TIMEOUT = 300.0
 
 
 def _study_kernels_cached() -> bool:
-    """Whether the numba cache holds entries (for the current sources) of the study's first and last kernels;
+    """Whether the numba cache holds an index, newer than its source, for the study's first and last kernels (from
+    numba's public ``stats.cache_path`` and its index files' names, ``<module>.<function>-<line>.py<version>.nbi``);
     True also when that cannot be told, so that nothing is started."""
     try:
         from ._kernels.plant_step import rk_observe
         from ._kernels.tree import tree_state_cardan_batch
 
-        return all(bool(k._cache._cache_file._load_index()) for k in (tree_state_cardan_batch, rk_observe))
-    except Exception:  # numba's private cache API changed, no cache at all: do nothing
+        for kernel in (tree_state_cardan_batch, rk_observe):
+            source = Path(kernel.py_func.__code__.co_filename)
+            pattern = f"{source.stem}.{kernel.py_func.__qualname__}-*.py{sys.version_info[0]}{sys.version_info[1]}*.nbi"
+            newest = max((f.stat().st_mtime for f in Path(kernel.stats.cache_path).glob(pattern)), default=None)
+            if newest is None or newest < source.stat().st_mtime:
+                return False
+        return True
+    except Exception:  # no cache (a function numba cannot cache), a numba without these names: do nothing
         return True
 
 
