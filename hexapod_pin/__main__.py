@@ -10,8 +10,10 @@ With an empty numba cache (a new machine, a CI run, a source change), most of th
 kernels, one after the other. The study's kernels are then compiled in a second process, started at once, while
 this one compiles the summary's: that process runs the same study for :data:`WARM_DURATION` seconds, with no
 output, which fills the cache; this one waits for it before its own study, whose kernels it then loads from the
-cache (the same machine code). ``HEXAPOD_PIN_NO_WARM=1`` turns this off; so does a filled cache, a single core or
-``NUMBA_DISABLE_JIT``.
+cache (the same machine code). That pays only with a core to spare: it is done when the numba cache lacks the
+study's kernels, the process may use two cores or more and the load average of the last minute leaves one free
+(a second process on a busy machine only adds its imports). ``HEXAPOD_PIN_WARM=0`` never does it, ``=1`` whatever
+the load; ``NUMBA_DISABLE_JIT`` never.
 """
 
 from __future__ import annotations
@@ -143,12 +145,22 @@ def _study_kernels_cached() -> bool:
 
 
 def _warming_wanted() -> bool:
-    if os.environ.get("HEXAPOD_PIN_NO_WARM", "") not in ("", "0"):
-        return False
-    if os.environ.get("NUMBA_DISABLE_JIT", "") not in ("", "0"):
+    """Whether to start the warming process (see the module)."""
+    setting = os.environ.get("HEXAPOD_PIN_WARM", "")
+    if setting == "0" or os.environ.get("NUMBA_DISABLE_JIT", "") not in ("", "0"):
         return False
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return cores >= 2 and not _study_kernels_cached()
+    if cores < 2 or _study_kernels_cached():
+        return False
+    return setting == "1" or _spare_core(cores)
+
+
+def _spare_core(cores: int) -> bool:
+    """Whether the last minute's load average leaves a core free (True where the system does not tell)."""
+    try:
+        return os.getloadavg()[0] <= cores - 1
+    except (AttributeError, OSError):
+        return True
 
 
 @contextmanager

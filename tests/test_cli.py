@@ -263,7 +263,14 @@ def test_the_warming_process_compiles_every_kernel_of_the_short_study():
 def test_no_warming_process_when_turned_off(monkeypatch):
     from hexapod_pin.__main__ import _warming, _warming_wanted
 
-    monkeypatch.setenv("HEXAPOD_PIN_NO_WARM", "1")
+    monkeypatch.setenv("HEXAPOD_PIN_WARM", "0")
     assert not _warming_wanted()
     with _warming(None, True) as wait:
         wait()  # nothing started: returns at once
+
+
+def test_warming_waits_for_a_spare_core(monkeypatch):
+    import hexapod_pin.__main__ as package_main
+
+    monkeypatch.setattr(package_main.os, "getloadavg", lambda: (1.5, 1.0, 1.0))
+    assert not package_main._spare_core(2) and package_main._spare_core(4)
