@@ -170,7 +170,10 @@ def _warming(path: str | None, wanted: bool):
     proc = None
     if wanted and _warming_wanted():
         root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # this copy of the package, not another
-        code = f"import sys; sys.path.insert(0, {root!r}); from hexapod_pin.__main__ import _warm; _warm({path!r})"
+        code = (
+            f"import sys; sys.path.insert(0, {root!r}); from hexapod_pin.__main__ import _warm; "
+            f"_warm({path!r}, {os.getpid()})"
+        )
         try:
             proc = subprocess.Popen(
                 [sys.executable, "-c", code],
@@ -196,10 +199,21 @@ def _warming(path: str | None, wanted: bool):
             proc.wait()
 
 
-def _warm(path: str | None) -> None:
-    """The warming process: the short study for :data:`WARM_DURATION` seconds, its results dropped."""
+def _warm(path: str | None, parent: int | None = None) -> None:
+    """The warming process: the short study for :data:`WARM_DURATION` seconds, its results dropped; it ends
+    itself if its ``parent`` process goes away (killed, without its clean-up)."""
+    import threading
+    import time
+
     from .studies.paper import run_study
 
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    if parent is not None:
+        threading.Thread(target=watch, daemon=True).start()
     design = load_design(path) if path else HexapodDesign.default()
     run_study(_study_config(WARM_DURATION), design)
 
