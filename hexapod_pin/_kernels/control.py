@@ -13,7 +13,7 @@ from .tree import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def log3(R: np.ndarray, out: np.ndarray, k: int) -> None:
     """The rotation vector of ``R`` into ``out[k:k+3]`` (as ``pin.log3``; a test compares them up to pi).
 
@@ -47,7 +47,7 @@ def log3(R: np.ndarray, out: np.ndarray, k: int) -> None:
         out[k], out[k + 1], out[k + 2] = th * a[0], th * a[1], th * a[2]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def pd_command(ref_pose, ref_twist, ref_acc, pose, twist, K_P, K_D, out) -> None:
     """``out = A_ref + K_D (V_ref - V) + K_P e`` (eq. 5), ``e = [t_ref - t; log(R_ref R^T)]`` in {I}."""
     R_ref, R = np.empty((3, 3)), np.empty((3, 3))

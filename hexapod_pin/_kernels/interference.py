@@ -28,7 +28,7 @@ PARALLEL_TOL = 1e-14
 BASE_PLATE, PLATFORM_PLATE = 6, 7
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _point_segment_sq(px, py, pz, ax, ay, az, dx, dy, dz, dd) -> float:
     """Squared distance from the point p to the segment a + t d, t in [0, 1] (``dd = d.d``)."""
     wx, wy, wz = px - ax, py - ay, pz - az
@@ -39,7 +39,7 @@ def _point_segment_sq(px, py, pz, ax, ay, az, dx, dy, dz, dd) -> float:
     return ex * ex + ey * ey + ez * ez
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def segment_distance(p1, q1, p2, q2) -> float:
     """Exact distance [m] between the segments ``[p1, q1]`` and ``[p2, q2]`` (each ``(3,)``, any common frame)."""
     d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
@@ -68,7 +68,7 @@ def segment_distance(p1, q1, p2, q2) -> float:
     return math.sqrt(best)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _disc_sdf(x, y, h, R, H) -> float:
     """Signed distance from (x, y, h) to the solid disc ``sqrt(x^2 + y^2) <= R, |h| <= H`` (negative inside)."""
     dr = math.sqrt(x * x + y * y) - R
@@ -78,7 +78,7 @@ def _disc_sdf(x, y, h, R, H) -> float:
     return max(dr, dh)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def segment_plate_distance(a, b, R, H) -> float:
     """Smallest signed distance [m] from the segment ``[a, b]`` (each ``(3,)``, in the disc's frame: ``z`` along
     its axis from its mid-plane) to the solid disc of radius ``R`` and half-thickness ``H``; negative when the
@@ -121,7 +121,7 @@ def segment_plate_distance(a, b, R, H) -> float:
     return min(best, f1, f2)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _to_plate(p, R, t, zc, out) -> None:
     """``p`` in {I} to the plate frame (rotation ``R``, origin ``t`` in {I}), ``z`` from the plate's mid-plane."""
     x, y, z = p[0] - t[0], p[1] - t[1], p[2] - t[2]
@@ -130,7 +130,7 @@ def _to_plate(p, R, t, zc, out) -> None:
     out[2] = R[0, 2] * x + R[1, 2] * y + R[2, 2] * z - zc
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def leg_clearances_kernel(u, o, R_B, t_B, R_M, t_M, radius, exclusion, plates, c, k, a, bb, w) -> None:
     """The clearance ``c (6,)`` [m] of each leg of one pose and the partner ``k (6,)`` that sets it (a leg 0..5,
     :data:`BASE_PLATE` or :data:`PLATFORM_PLATE`).

@@ -52,7 +52,7 @@ BASE_A = 18  #: A_B = [t_ddot; omega_dot] (6,)
 BASE_SIZE = 24
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def geometry(cf: np.ndarray) -> tuple:
     """Views of ``cf``: platform anchors ``(6, 3)``, base anchors ``(6, 3)``, U-joint rotations ``(6, 3, 3)``,
     spherical axes ``(6, 3)``, ``b_min`` and the stroke scale."""
@@ -66,7 +66,7 @@ def geometry(cf: np.ndarray) -> tuple:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def indices(ci: np.ndarray) -> tuple:
     """Of ``ci``: the helical flag, the legs' entries of ``q`` and ``v`` ``(6, 3)``, and the platform's and the
     base's first entries of ``q`` and ``v`` (``pq, pv, bq, bv``)."""
@@ -81,7 +81,7 @@ def indices(ci: np.ndarray) -> tuple:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def base_state(base: np.ndarray) -> tuple:
     """Views of ``base``: ``R_B (3, 3)``, ``t_B``, ``V_B``, ``A_B``."""
     return base[BASE_R:BASE_T].reshape((3, 3)), base[BASE_T:BASE_V], base[BASE_V:BASE_A], base[BASE_A:BASE_SIZE]
@@ -91,7 +91,7 @@ def base_state(base: np.ndarray) -> tuple:
 LEG_COLUMNS = 5
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def workspace_offsets(nq: int, nv: int) -> tuple:
     """Start of each block of ``ws``: q, v, a, S_P, S_B, J_p, J_B, legs, R, R_B, and the total size."""
     o_v = nq

@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def solve_spd6(M, b, x) -> None:
     """``x = M^-1 b`` for a symmetric positive definite ``M (6, 6)`` (Cholesky, no allocation but the factor)."""
     L = np.zeros((6, 6))
@@ -36,7 +36,7 @@ def solve_spd6(M, b, x) -> None:
         x[i] = acc / L[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def lu_factor6(A: np.ndarray, piv: np.ndarray) -> bool:
     """LU factorisation of ``A (6, 6)`` in place with partial pivoting (row ``c`` swapped with ``piv[c]``);
     ``False`` if a pivot is exactly zero (singular)."""
@@ -60,7 +60,7 @@ def lu_factor6(A: np.ndarray, piv: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def lu_solve6(LU: np.ndarray, piv: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     """``x = A^-1 b`` from :func:`lu_factor6`'s ``LU`` and ``piv``."""
     for r in range(6):
@@ -79,7 +79,7 @@ def lu_solve6(LU: np.ndarray, piv: np.ndarray, b: np.ndarray, x: np.ndarray) -> 
         x[r] = acc / LU[r, r]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def solve_transposed6(J: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     """``x (6,) = J^-T b`` for ``J (6, 6)``: Gaussian elimination with partial pivoting on a copy of ``J^T``.
 

@@ -40,7 +40,7 @@ RK_X, RK_V, RK_XS, RK_VS, RK_KX, RK_KV, RK_POWER, RK_F, RK_STATUS, RK_SIZE = 0, 
 STATUS_OK, STATUS_NON_FINITE, STATUS_LIMIT = 0.0, 1.0, 2.0
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, ci, A, out) -> None:
     """Forward dynamics in platform coordinates for one sample, with the powers of the servos and of the base.
 
@@ -85,7 +85,7 @@ def reduced_acceleration(S_P, S_B, M_t, h_t, J_p, J_B, legs, F, V_B, ci, A, out)
     out[1] = p_base
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def platform_rate(x: np.ndarray, V: np.ndarray, out: np.ndarray) -> None:
     """Rate of the platform coordinates ``x = [t (3), quaternion (4)]`` for the twist ``V`` in {I}: ``out (7,)``.
 
@@ -100,7 +100,7 @@ def platform_rate(x: np.ndarray, V: np.ndarray, out: np.ndarray) -> None:
     out[6] = -0.5 * (ox * qx + oy * qy + oz * qz)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def advance_pose(x: np.ndarray, V: np.ndarray, dt: float, out: np.ndarray) -> None:
     """``out = [t + dt V[:3], exp(dt omega) q]``: one exact rotation step for a constant angular velocity in {I}."""
     ox, oy, oz = V[3] * dt, V[4] * dt, V[5] * dt
@@ -121,7 +121,7 @@ def advance_pose(x: np.ndarray, V: np.ndarray, dt: float, out: np.ndarray) -> No
         out[i] /= n
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rk4_stage(x, V, kx, kv, h, xs, Vs) -> None:
     """An RK4 stage state: ``xs = x + h kx`` (quaternion renormalised), ``Vs = V + h kv``."""
     for i in range(7):
@@ -133,7 +133,7 @@ def rk4_stage(x, V, kx, kv, h, xs, Vs) -> None:
         Vs[i] = V[i] + h * kv[i]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rk4_combine(x, V, kx, kv, dt, x1, V1) -> None:
     """``x1 = x + dt/6 (k1 + 2 k2 + 2 k3 + k4)`` (quaternion renormalised), the same for ``V1``; ``kx (4, 7)``,
     ``kv (4, 6)``."""
@@ -147,7 +147,7 @@ def rk4_combine(x, V, kx, kv, dt, x1, V1) -> None:
         V1[i] = V[i] + h * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def tree_state_rk(rk, at, base, cf, ci, ws) -> None:
     """:func:`tree_state` at an RK4 state of ``rk`` (``at = RK_X`` or ``RK_XS``; its twist follows it), with zero
     platform acceleration (``a`` is the drift plus ``S_B A_B``) and the base from ``base (24,)``."""
@@ -158,7 +158,7 @@ def tree_state_rk(rk, at, base, cf, ci, ws) -> None:
     tree_state_packed(R, rk[at:at + 3], rk[at + 7:at + 13], np.zeros(6), R_B, t_B, V_B, A_B, cf, ci, ws)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
     """Stage ``i``'s rates from the tree terms at ``rk``'s stage state: ``kv[i] = A``, ``kx[i]`` the platform
     coordinates' rate; the stage's power of servos and base into ``rk[RK_POWER]`` and its RK4 weight (1, 2, 2, 1)
@@ -180,7 +180,7 @@ def rk_rates(rk, i, h_next, M_t, h_t, base, next_base, cf, ci, ws) -> None:
         tree_state_rk(rk, np.int64(RK_XS), next_base, cf, ci, ws)  # int64, not a literal: one specialisation
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rk_begin(rk, servo_moments, pitch) -> None:
     """Start a step from ``rk``'s state ``x, V``: the servo forces ``F = servo_moments / pitch`` and the first
     stage state ``xs, Vs = x, V`` (whose tree state the caller has put in the workspace)."""
@@ -190,7 +190,7 @@ def rk_begin(rk, servo_moments, pitch) -> None:
         rk[RK_XS + i] = rk[RK_X + i]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rk_end(rk, dt, rk4, base, cf, ci, ws, limits) -> float:
     """End a step: ``x, V`` advanced (RK4 combination if ``rk4``, else semi-implicit Euler from stage 0), the tree
     state at the new ``x, V`` and ``base`` into ``ws``; returns the work of servos and base over the step [J]
@@ -221,7 +221,7 @@ def rk_end(rk, dt, rk4, base, cf, ci, ws, limits) -> float:
     return work
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rk_observe(rk, ws, cf, ci, R, k, pose, twist, b, closure) -> float:
     """What a control sample records of ``rk``'s state, into row ``k`` of the records: the platform ``pose (K, 6)``
     (Cardan) and ``twist (K, 6)`` in {I}, the leg lengths ``b (K, 6)`` [m] and the loop-closure error
@@ -244,7 +244,7 @@ def rk_observe(rk, ws, cf, ci, R, k, pose, twist, b, closure) -> float:
     return cb
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rk_finish(rk, dt) -> None:
     """``x, V`` of ``rk`` advanced by the RK4 combination of its four stages."""
     x1, V1 = np.empty(7), np.empty(6)
@@ -256,7 +256,7 @@ def rk_finish(rk, dt) -> None:
         rk[RK_V + i] = V1[i]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rk_euler(rk, dt) -> None:
     """Semi-implicit Euler from ``rk``'s stage 0: ``V += dt A``, then the pose with the new twist."""
     V = rk[RK_V:RK_XS]
@@ -268,7 +268,7 @@ def rk_euler(rk, dt) -> None:
         rk[RK_X + i] = x1[i]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rk_pose_twist(rk, R, out) -> float:
     """The platform pose (Cardan angles) and twist of ``rk``'s state into ``out (12,)``; ``R (3, 3)`` receives the
     rotation. Returns ``cos(beta)`` (the caller refuses the Cardan singularity)."""

@@ -17,7 +17,7 @@ from .tree import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def project(S: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """``out (6,) = S^T x`` for ``S (nv, 6)``, ``x (nv,)``."""
     for c in range(6):
@@ -27,7 +27,7 @@ def project(S: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
         out[c] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _pattern_offsets(ci):
     """Where ``ci``'s two compressed patterns (``S_P``'s columns, then ``S_B``'s) start, and the range
     ``[lo, hi)`` of the rows where ``S_P`` can be nonzero
@@ -39,7 +39,7 @@ def _pattern_offsets(ci):
     return o_p, o_b, ci[o_rows], ci[o_rows + 1]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def mass_times(M_t, S, ci, which, p_rows, out) -> None:
     """``out (nv, 6) = M_t S`` for the tree's mass matrix ``M_t (nv, nv)``, over its nonzero pattern only: the
     compressed rows at the end of ``ci`` (:func:`hexapod_pin.model.tree.mass_matrix_pattern`) restricted to the
@@ -65,7 +65,7 @@ def mass_times(M_t, S, ci, which, p_rows, out) -> None:
         out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5] = o0, o1, o2, o3, o4, o5
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def platform_transpose_times(S_P, X, ci, symmetric, out) -> None:
     """``out (6, 6) = S_P^T X`` over the rows where ``S_P`` can be nonzero (a range, from ``ci``); with
     ``symmetric`` (``X = M_t S_P``) the upper triangle, mirrored."""
@@ -85,7 +85,7 @@ def platform_transpose_times(S_P, X, ci, symmetric, out) -> None:
                 out[r, c] = out[c, r]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
     """``M = S_P^T M_t S_P``, ``M_B = S_P^T M_t S_B``, ``g``, ``G = S_P^T h_t - g`` for one sample.
 
@@ -115,7 +115,7 @@ def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
         G[r] -= g[r]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F, cond) -> None:
     """``F = J_p^-T (M A + M_B A_B + G + g)`` over a batch (``A``, ``A_B``: ``(N, 6)``, zeros when absent), and
     ``cond (N,)``: the 1-norm condition number of ``J_p^T`` from the same factorisation (``inf`` when singular).
@@ -157,7 +157,7 @@ def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F, cond) -> None:
         cond[k] = norm * norm_inv
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def platform_terms_batch(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
     """:func:`platform_terms` over a batch: every array gains a leading ``(N,)`` (``g_t`` is ``(N, 0)`` or
     ``(N, nv)``) except ``up`` and ``ci``."""
@@ -165,7 +165,7 @@ def platform_terms_batch(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
         platform_terms(S_P[k], S_B[k], M_t[k], h_t[k], g_t[k], up, ci, M[k], M_B[k], G[k], g[k])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def add_body_velocity_terms(R, com, theta_O, mass, twist, out) -> None:
     """``out += [m w x (w x s); w x (Theta w)]`` for one rigid body about its frame origin (eq. 28's velocity terms).
 
@@ -198,7 +198,7 @@ def add_body_velocity_terms(R, com, theta_O, mass, twist, out) -> None:
     out[5] += c2
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def servo_moments_from_tree(ws, ci, tau, body, twist, platform_only, pitch, out) -> None:
     """The controllers' spindle moments ``out (6,) = P J_p^-T S_P^T tau`` [N m] from the tree's generalised force
     ``tau = rnea(q, v, a)`` at the tree state in ``ws`` (:func:`~hexapod_pin._kernels.tree.tree_state_poses`).

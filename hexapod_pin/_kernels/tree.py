@@ -50,12 +50,12 @@ from .layout import (
 LEG_B, LEG_THETA1, LEG_THETA2, LEG_SPHERICAL, LEG_B_DOT = range(5)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rotation_from_cardan(angles: np.ndarray, R: np.ndarray) -> None:
     """``R = Rx(alpha) Ry(beta) Rz(gamma)`` into ``R`` ``(3, 3)`` (as :func:`hexapod_pin.rotations.rotation_matrix`)."""
     ca, cb, cg = math.cos(angles[0]), math.cos(angles[1]), math.cos(angles[2])
@@ -71,7 +71,7 @@ def rotation_from_cardan(angles: np.ndarray, R: np.ndarray) -> None:
     R[2, 2] = ca * cb
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _quaternion(R: np.ndarray, out: np.ndarray, k: int) -> None:
     """Unit quaternion ``(x, y, z, w)`` of ``R`` into ``out[k:k+4]``, ``w >= 0`` (Shepperd's method)."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
@@ -93,7 +93,7 @@ def _quaternion(R: np.ndarray, out: np.ndarray, k: int) -> None:
     out[k], out[k + 1], out[k + 2], out[k + 3] = x / n, y / n, z / n, w / n
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _free_flyer(R, t, V, A, iq, iv, q, v, a, S) -> None:
     """A free-flyer's ``q``, local ``v``, ``a`` and its rows ``S[iv:iv+6] = diag(R^T, R^T)``."""
     q[iq], q[iq + 1], q[iq + 2] = t[0], t[1], t[2]
@@ -114,7 +114,7 @@ def _free_flyer(R, t, V, A, iq, iv, q, v, a, S) -> None:
     a[iv + 2] -= c2
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def tree_state(
     R: np.ndarray,
     t: np.ndarray,
@@ -274,7 +274,7 @@ def tree_state(
         legs[i, 0], legs[i, 1], legs[i, 2], legs[i, 3], legs[i, 4] = b, th1, th2, sph, bd
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def tree_state_batch(
     R, t, V, A, R_B, t_B, V_B, A_B, platform_anchors, base_anchors, R_BU, spherical_axes, leg_length_min,
     stroke_scale, helical, leg_q, leg_v, pq, pv, bq, bv, q, v, a, S_P, S_B, J_p, J_B, legs,
@@ -288,7 +288,7 @@ def tree_state_batch(
         )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def tree_state_cardan_batch(pose, V, A, base_pose, V_B, A_B, cf, ci, q, v, a, S_P, S_B, J_p, J_B, legs) -> bool:
     """:func:`tree_state` over a batch of Cardan poses ``(N, 6)`` of the platform and the base (the rotations
     from :func:`rotation_from_cardan`), the constants packed in ``cf``, ``ci`` (see below); every output gains a
@@ -313,7 +313,7 @@ def tree_state_cardan_batch(pose, V, A, base_pose, V_B, A_B, cf, ci, q, v, a, S_
     return zero
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
     """``R (3, 3)`` of the unit quaternion ``x[k:k+4] = (qx, qy, qz, qw)``."""
     qx, qy, qz, qw = x[k], x[k + 1], x[k + 2], x[k + 3]
@@ -328,7 +328,7 @@ def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
     R[2, 2] = 1.0 - 2.0 * (qx * qx + qy * qy)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def cardan_from_rotation(R: np.ndarray, pose: np.ndarray) -> float:
     """Cardan angles of ``R`` into ``pose[3:6]`` (as :func:`hexapod_pin.rotations.cardan_angles`); returns
     ``cos(beta)`` so that the caller can refuse the singularity at ``beta = +-90 deg``."""
@@ -339,7 +339,7 @@ def cardan_from_rotation(R: np.ndarray, pose: np.ndarray) -> float:
     return cb
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def closure_error(
     q, platform_anchors, base_anchors, R_BU, leg_length_min, stroke_scale, helical, leg_q, pq, bq
 ) -> float:
@@ -379,7 +379,7 @@ def closure_error(
     return worst
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def within_limits(legs, b_min, b_max, u_limit, spherical_limit) -> bool:
     """Whether every leg of the kernel's ``legs (6, 5)`` is inside its stroke, U-joint and spherical limits."""
     for i in range(6):
@@ -399,7 +399,7 @@ def within_limits(legs, b_min, b_max, u_limit, spherical_limit) -> bool:
 #   ws (float): q (nq), v, a (nv), S_P, S_B (nv x 6), J_p, J_B (36), legs (30), R, R_B (9 each);
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def tree_state_packed(R, t, V, A, R_B, t_B, V_B, A_B, cf, ci, ws) -> None:
     """:func:`tree_state` with the constants packed in ``cf``, ``ci`` and every output in ``ws``."""
     q, v, a, S_P, S_B, J_p, J_B, legs = _views(ws, ci[CI_NQ], ci[CI_NV])
@@ -411,7 +411,7 @@ def tree_state_packed(R, t, V, A, R_B, t_B, V_B, A_B, cf, ci, ws) -> None:
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def tree_state_poses(pose, V, A, base_pose, V_B, A_B, cf, ci, ws) -> None:
     """:func:`tree_state` from Cardan poses ``(6,)`` of the platform and the base (``ws`` also keeps R, R_B)."""
     _, _, _, _, _, _, _, _, o_r, o_rb, _ = workspace_offsets(ci[CI_NQ], ci[CI_NV])
@@ -422,7 +422,7 @@ def tree_state_poses(pose, V, A, base_pose, V_B, A_B, cf, ci, ws) -> None:
     tree_state_packed(R, pose[:3], V, A, R_B, base_pose[:3], V_B, A_B, cf, ci, ws)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _views(ws, nq, nv):
     o_q, o_v, o_a, o_sp, o_sb, o_jp, o_jb, o_legs, o_r, _, _ = workspace_offsets(nq, nv)
     return (

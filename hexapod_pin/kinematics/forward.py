@@ -254,7 +254,7 @@ def _raise_failures(status, at, cond, det, iters, res, tol, batch) -> None:
         )
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _rotate(theta, R) -> None:
     """``R <- exp(theta^) R`` (Rodrigues, with ``rotations.exp_so3``'s series below 1e-8 rad)."""
     angle = math.sqrt(theta[0] ** 2 + theta[1] ** 2 + theta[2] ** 2)
@@ -279,7 +279,7 @@ def _rotate(theta, R) -> None:
             R[i, j] = K[i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _newton(b, guess, u, dc, tol, max_iter, allow_mode_change, singular_cond, max_trans, max_rot, cardan_cos,
             R, pose, cb, iters, res, det, status, at, cond) -> int:  # fmt: skip
     """The Newton iteration of :func:`forward_kinematics` per sample, compiled.

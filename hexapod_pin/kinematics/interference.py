@@ -103,7 +103,7 @@ def clearances_batch(design: HexapodDesign, pose: np.ndarray, base_pose: np.ndar
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _clearances(pose, base_pose, anchors, base_anchors, radius, exclusion, plates, c, k) -> None:
     R, R_B = np.empty((3, 3)), np.empty((3, 3))
     u, o = np.empty((6, 3)), np.empty((6, 3))
@@ -114,7 +114,7 @@ def _clearances(pose, base_pose, anchors, base_anchors, radius, exclusion, plate
                               a, bb, w)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def joint_centres(pose, base_pose, anchors, base_anchors, R, R_B, u, o) -> None:
     """The rotations ``R`` (platform), ``R_B`` (base) and the joint centres ``u, o (6, 3)`` in {I} of one pose."""
     rotation_from_cardan(pose[3:], R)

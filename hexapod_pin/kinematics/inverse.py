@@ -203,7 +203,7 @@ def design_constants(design: HexapodDesign) -> np.ndarray:
     return c
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def leg_values(pose, base_pose, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, th, sph) -> bool:
     """:func:`inverse_kinematics` of one pose ``(6,)`` (and base pose ``(6,)`` when ``has_base``), compiled:
     ``R, R_B (3, 3)``; per leg ``(6, 3)``: the arms ``r = R o_i`` and ``rho = R_B u_i``, the joint centres ``u``,
@@ -257,7 +257,7 @@ def leg_values(pose, base_pose, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, 
     return zero
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _ik_batch(pose, base_pose, dc, out) -> bool:
     """:func:`leg_values` over poses ``(N, 6)`` (``base_pose (N, 6)``, or ``(0, 6)`` for a base at rest at {I})
     into the rows of ``out (N, _IK_SIZE)``; returns whether a leg has zero length."""
@@ -315,7 +315,7 @@ def leg_lengths_and_jacobian(
     return LegLengthsJacobian(b, J.reshape(batch + (6, 6)))
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _legs_batch(pose, base_pose, anchors, base_anchors, b, J) -> bool:
     """:func:`leg_lengths_and_jacobian` over poses ``(N, 6)``; ``base_pose`` ``(N, 6)``, or ``(0, 6)`` for a base
     at rest at {I}. Returns whether a leg has zero length (:func:`legs_kernel` left its row zero)."""
@@ -335,7 +335,7 @@ def _legs_batch(pose, base_pose, anchors, base_anchors, b, J) -> bool:
     return zero
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def base_points(base_pose, base_anchors, R_B, u) -> None:
     """The base rotation ``R_B (3, 3)`` and the U-joint centres ``u (6, 3)`` in {I} of one base pose ``(6,)``
     (``base_anchors (6, 3)`` in {B}), compiled."""
@@ -346,7 +346,7 @@ def base_points(base_pose, base_anchors, R_B, u) -> None:
             u[i, r] += R_B[r, 2] * base_anchors[i, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def legs_kernel(R, t, u, anchors, b, J) -> None:
     """Leg lengths ``b (6,)`` and ``J_p (6, 6)`` of one pose, compiled: the platform rotation ``R (3, 3)``, the TCP
     position ``t (3,)`` and the U-joint centres ``u (6, 3)`` in {I}; ``anchors (6, 3)`` in {M}. Row ``i`` of

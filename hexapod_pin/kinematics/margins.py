@@ -39,7 +39,7 @@ FAST_MARGIN_GUARD = 1e-9
 _WM_B, _WM_STROKE, _WM_U, _WM_S, _WM_CLEAR, _WM_NORM, _WM_COND, WM_MARGIN, WM_SIZE = 0, 6, 12, 18, 24, 30, 60, 61, 62
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def condition_number6(J, W) -> float:
     """The 2-norm condition number of ``J (6, 6)``: the ratio of its largest to its smallest singular value, by
     one-sided Jacobi rotations on a copy in ``W (6, 6)`` (accurate singular values to a few ulp relative; a few
@@ -79,7 +79,7 @@ def condition_number6(J, W) -> float:
     return hi / max(lo, 2.2250738585072014e-308)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def condition_bound6(J, W) -> float:
     """An upper bound on the 2-norm condition number of ``J (6, 6)``, at most 6 times it: ``||J||_F ||J^-1||_F``
     (the inverse by Gauss-Jordan elimination with partial pivoting in ``W (6, 6)``, its columns left permuted: the
@@ -116,7 +116,7 @@ def condition_bound6(J, W) -> float:
     return math.sqrt(nj * ni) * (1.0 + 1e-12)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
     """:func:`workspace_margins` per pose ``(N, 6)`` (``base_pose (N, 6)``, or ``(0, 6)`` for a base at rest at
     {I}), compiled, into ``f (N, WM_SIZE)`` and ``ints (N, 8)``: the clearance partners (6), the limiting
@@ -195,7 +195,7 @@ def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
     return zero
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _smallest_margins(pose, base_pose, dc, out, gate) -> float:
     """``out (N,)``: :func:`margins_batch`'s smallest margin per pose, one pose at a time (no other output), NaN
     for a pose with a leg of zero length; returns the smallest of them (NaN if any is: it fails every test).
