@@ -58,9 +58,10 @@ def calls(design: HexapodDesign, hm: HexapodModel, seed: int = 12, package: str 
         import importlib
 
         dyn = importlib.import_module(f"{package}.dynamics")
-        fkm = importlib.import_module(f"{package}.forward_kinematics")
+        # the modules themselves (the old top-level names, hexapod_pin._moved, hold only under "hexapod_pin")
+        fkm = importlib.import_module(f"{package}.kinematics.forward")
         kin = importlib.import_module(f"{package}.kinematics")
-        wsm = importlib.import_module(f"{package}.workspace")
+        wsm = importlib.import_module(f"{package}.kinematics.workspace")
         f = {"inverse_dynamics": dyn.inverse_dynamics, "forward_dynamics": dyn.forward_dynamics,
              "mass_matrix": dyn.mass_matrix, "inverse_kinematics": kin.inverse_kinematics,
              "forward_kinematics": fkm.forward_kinematics, "check_pose": wsm.check_pose}  # fmt: skip
