@@ -14,7 +14,8 @@ Targets (issue 12, section 5): ``inverse_dynamics``, ``forward_dynamics`` and ``
 
 The full run also times ``python -m hexapod_pin`` (the default 4 s study) in a subprocess with an empty numba cache
 (``NUMBA_CACHE_DIR`` a fresh temporary directory), then again with that cache filled (target <= 10 s for the first
-run). ``--quick`` is a smoke run (few rounds, no subprocess; figures meaningless).
+run); as a user gets it (the second, warming process only with a core to spare) and with that process forced
+(``HEXAPOD_PIN_WARM=1``). ``--quick`` is a smoke run (few rounds, no subprocess; figures meaningless).
 """
 
 from __future__ import annotations
@@ -108,21 +109,32 @@ def time_rounds(funcs: dict, rounds: int, inner: int) -> dict[str, np.ndarray]:
     return out
 
 
-def first_run(timeout: float = 600.0, package: str = "hexapod_pin", path: Path | None = None) -> dict:
-    """Wall time [s] of ``python -m hexapod_pin`` (or another copy ``package`` found in ``path``) with an empty
-    numba cache, then with that cache filled."""
+def first_run(
+    timeout: float = 600.0, package: str = "hexapod_pin", path: Path | None = None, warm: str | None = None
+) -> dict:
+    """Wall and CPU time [s] of ``python -m hexapod_pin`` (or another copy ``package`` found in ``path``) with an
+    empty numba cache, then with that cache filled; ``warm`` sets ``HEXAPOD_PIN_WARM`` (``"1"``: the study's kernels
+    compiled in a second process whatever the load, ``"0"``: never; see ``hexapod_pin.__main__``). The CPU time
+    is the process's and its children's."""
+    import resource
+
     env = dict(os.environ)
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = str(path or root) + os.pathsep + env.get("PYTHONPATH", "")
+    if warm is not None:
+        env["HEXAPOD_PIN_WARM"] = warm
     out = {}
     with tempfile.TemporaryDirectory(prefix="numba_cache_") as cache:
         env["NUMBA_CACHE_DIR"] = cache
         for label in ("empty_cache_s", "filled_cache_s"):
-            t0 = time.perf_counter()
+            r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
             proc = subprocess.run([sys.executable, "-m", package], env=env, capture_output=True, text=True,
                                   timeout=timeout, cwd=root)  # fmt: skip
             out[label] = time.perf_counter() - t0
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            out[label.replace("_s", "_cpu_s")] = r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime
             out[label.replace("_s", "_status")] = proc.returncode
+    out["load1"] = os.getloadavg()[0]
     return out
 
 
@@ -199,8 +211,15 @@ def main(argv: list[str] | None = None) -> dict:
         result["first_run"] = fr
         lines.append(
             f"\n`python -m hexapod_pin` with an empty numba cache: {fr['empty_cache_s']:.1f} s (exit "
-            f"{fr['empty_cache_status']}), then {fr['filled_cache_s']:.1f} s with that cache filled; target <= "
-            f"{TARGET_FIRST_RUN_S:g} s: {'met' if fr['met'] else 'missed'}."
+            f"{fr['empty_cache_status']}, {fr['empty_cache_cpu_s']:.1f} s CPU, load {fr['load1']:.1f}), then "
+            f"{fr['filled_cache_s']:.1f} s with that cache filled; target <= {TARGET_FIRST_RUN_S:g} s: "
+            f"{'met' if fr['met'] else 'missed'}."
+        )
+        fw = result["first_run_warming"] = first_run(warm="1")
+        lines.append(
+            f"With the study's kernels compiled in a second process whatever the load (`HEXAPOD_PIN_WARM=1`): "
+            f"{fw['empty_cache_s']:.1f} s (exit {fw['empty_cache_status']}, {fw['empty_cache_cpu_s']:.1f} s CPU), "
+            f"then {fw['filled_cache_s']:.1f} s."
         )
         if args.baseline is not None:
             fb = result["first_run_before"] = first_run(package="hexapod_pin_before", path=args.baseline)
