@@ -128,8 +128,9 @@ def first_run(
         env["NUMBA_CACHE_DIR"] = cache
         for label in ("empty_cache_s", "filled_cache_s"):
             r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
+            # run from the copy's own folder: ``python -m`` puts the working directory first on sys.path
             proc = subprocess.run([sys.executable, "-m", package], env=env, capture_output=True, text=True,
-                                  timeout=timeout, cwd=root)  # fmt: skip
+                                  timeout=timeout, cwd=str(path or root))  # fmt: skip
             out[label] = time.perf_counter() - t0
             r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
             out[label.replace("_s", "_cpu_s")] = r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime
@@ -222,9 +223,12 @@ def main(argv: list[str] | None = None) -> dict:
             f"then {fw['filled_cache_s']:.1f} s."
         )
         if args.baseline is not None:
-            fb = result["first_run_before"] = first_run(package="hexapod_pin_before", path=args.baseline)
+            with tempfile.TemporaryDirectory(prefix="baseline_") as tmp:
+                # the copy under its own name again: its old top-level names (``_moved``) hold only as hexapod_pin
+                (Path(tmp) / "hexapod_pin").symlink_to((args.baseline / "hexapod_pin_before").resolve())
+                fb = result["first_run_before"] = first_run(path=Path(tmp))
             lines.append(
-                f"The baseline copy (`python -m hexapod_pin_before`), right after: {fb['empty_cache_s']:.1f} s with an "
+                f"The baseline copy (as `hexapod_pin`), right after: {fb['empty_cache_s']:.1f} s with an "
                 f"empty cache (exit {fb['empty_cache_status']}), {fb['filled_cache_s']:.1f} s with it filled."
             )
     met = all(r["met"] for r in rows) and result.get("first_run", {}).get("met", True)
