@@ -16,7 +16,8 @@ Targets (issue 12, section 5): ``inverse_dynamics``, ``forward_dynamics`` and ``
 
 The full run also times ``python -m hexapod_pin`` (the default 4 s study) in a subprocess with an empty numba cache
 (``NUMBA_CACHE_DIR`` a fresh temporary directory), then again with that cache filled (target <= 10 s for the first
-run). ``--quick`` is a smoke run (few rounds, no subprocess; figures meaningless).
+run); as a user gets it (the second, warming process only with a core to spare) and with that process forced
+(``HEXAPOD_PIN_WARM=1``). ``--quick`` is a smoke run (few rounds, no subprocess; figures meaningless).
 """
 
 from __future__ import annotations
@@ -62,9 +63,10 @@ def calls(design: HexapodDesign, hm: HexapodModel, seed: int = 12, package: str 
         import importlib
 
         dyn = importlib.import_module(f"{package}.dynamics")
-        fkm = importlib.import_module(f"{package}.forward_kinematics")
+        # the modules themselves (the old top-level names, hexapod_pin._moved, hold only under "hexapod_pin")
+        fkm = importlib.import_module(f"{package}.kinematics.forward")
         kin = importlib.import_module(f"{package}.kinematics")
-        wsm = importlib.import_module(f"{package}.workspace")
+        wsm = importlib.import_module(f"{package}.kinematics.workspace")
         f = {"inverse_dynamics": dyn.inverse_dynamics, "forward_dynamics": dyn.forward_dynamics,
              "mass_matrix": dyn.mass_matrix, "inverse_kinematics": kin.inverse_kinematics,
              "forward_kinematics": fkm.forward_kinematics, "check_pose": wsm.check_pose}  # fmt: skip
@@ -111,21 +113,33 @@ def time_rounds(funcs: dict, rounds: int, inner: int) -> dict[str, np.ndarray]:
     return out
 
 
-def first_run(timeout: float = 600.0, package: str = "hexapod_pin", path: Path | None = None) -> dict:
-    """Wall time [s] of ``python -m hexapod_pin`` (or another copy ``package`` found in ``path``) with an empty
-    numba cache, then with that cache filled."""
+def first_run(
+    timeout: float = 600.0, package: str = "hexapod_pin", path: Path | None = None, warm: str | None = None
+) -> dict:
+    """Wall and CPU time [s] of ``python -m hexapod_pin`` (or another copy ``package`` found in ``path``) with an
+    empty numba cache, then with that cache filled; ``warm`` sets ``HEXAPOD_PIN_WARM`` (``"1"``: the study's kernels
+    compiled in a second process whatever the load, ``"0"``: never; see ``hexapod_pin.__main__``). The CPU time
+    is the process's and its children's."""
+    import resource
+
     env = dict(os.environ)
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = str(path or root) + os.pathsep + env.get("PYTHONPATH", "")
+    if warm is not None:
+        env["HEXAPOD_PIN_WARM"] = warm
     out = {}
     with tempfile.TemporaryDirectory(prefix="numba_cache_") as cache:
         env["NUMBA_CACHE_DIR"] = cache
         for label in ("empty_cache_s", "filled_cache_s"):
-            t0 = time.perf_counter()
+            r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
+            # run from the copy's own folder: ``python -m`` puts the working directory first on sys.path
             proc = subprocess.run([sys.executable, "-m", package], env=env, capture_output=True, text=True,
-                                  timeout=timeout, cwd=root)  # fmt: skip
+                                  timeout=timeout, cwd=str(path or root))  # fmt: skip
             out[label] = time.perf_counter() - t0
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            out[label.replace("_s", "_cpu_s")] = r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime
             out[label.replace("_s", "_status")] = proc.returncode
+    out["load1"] = os.getloadavg()[0]
     return out
 
 
@@ -219,13 +233,23 @@ def main(argv: list[str] | None = None) -> dict:
         result["first_run"] = fr
         lines.append(
             f"\n`python -m hexapod_pin` with an empty numba cache: {fr['empty_cache_s']:.1f} s (exit "
-            f"{fr['empty_cache_status']}), then {fr['filled_cache_s']:.1f} s with that cache filled; target <= "
-            f"{TARGET_FIRST_RUN_S:g} s: {'met' if fr['met'] else 'missed'}."
+            f"{fr['empty_cache_status']}, {fr['empty_cache_cpu_s']:.1f} s CPU, load {fr['load1']:.1f}), then "
+            f"{fr['filled_cache_s']:.1f} s with that cache filled; target <= {TARGET_FIRST_RUN_S:g} s: "
+            f"{'met' if fr['met'] else 'missed'}."
+        )
+        fw = result["first_run_warming"] = first_run(warm="1")
+        lines.append(
+            f"With the study's kernels compiled in a second process whatever the load (`HEXAPOD_PIN_WARM=1`): "
+            f"{fw['empty_cache_s']:.1f} s (exit {fw['empty_cache_status']}, {fw['empty_cache_cpu_s']:.1f} s CPU), "
+            f"then {fw['filled_cache_s']:.1f} s."
         )
         if args.baseline is not None:
-            fb = result["first_run_before"] = first_run(package="hexapod_pin_before", path=args.baseline)
+            with tempfile.TemporaryDirectory(prefix="baseline_") as tmp:
+                # the copy under its own name again: its old top-level names (``_moved``) hold only as hexapod_pin
+                (Path(tmp) / "hexapod_pin").symlink_to((args.baseline / "hexapod_pin_before").resolve())
+                fb = result["first_run_before"] = first_run(path=Path(tmp))
             lines.append(
-                f"The baseline copy (`python -m hexapod_pin_before`), right after: {fb['empty_cache_s']:.1f} s with an "
+                f"The baseline copy (as `hexapod_pin`), right after: {fb['empty_cache_s']:.1f} s with an "
                 f"empty cache (exit {fb['empty_cache_status']}), {fb['filled_cache_s']:.1f} s with it filled."
             )
     met = all(r["met"] for r in rows) and result.get("first_run", {}).get("met", True)

@@ -22,14 +22,14 @@ from .projections import servo_moments_from_tree
 from .tree import tree_state_poses
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def begin_batch(active, rk, servo_moments, pitch) -> None:
     """:func:`~hexapod_pin._kernels.plant_step.rk_begin` per case (``servo_moments (B, 6)`` [N m])."""
     for b in active:
         rk_begin(rk[b], servo_moments[b], pitch)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rates_batch(active, rk, i, h_next, M_t, h_t, table, row, next_row, cf, ci, ws) -> None:
     """:func:`~hexapod_pin._kernels.plant_step.rk_rates` of stage ``i`` per case: ``M_t (B, nv, nv)``, ``h_t (B, nv)``
     the tree terms, the stage's base at ``table[b, row]`` and the next stage's at ``table[b, next_row]``."""
@@ -37,7 +37,7 @@ def rates_batch(active, rk, i, h_next, M_t, h_t, table, row, next_row, cf, ci, w
         rk_rates(rk[b], i, h_next, M_t[b], h_t[b], table[b, row], table[b, next_row], cf, ci, ws[b])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def gather_batch(active, ws, nq, nv, q, v, a) -> None:
     """Each active case's tree state ``q, v, a`` from its workspace into the rows of ``q (B, nq)``, ``v, a (B, nv)``
     (the columns of the Fortran-ordered arrays Pinocchio's ``rneaInParallel`` takes)."""
@@ -49,7 +49,7 @@ def gather_batch(active, ws, nq, nv, q, v, a) -> None:
             a[b, i] = ws[b, nq + nv + i]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def end_batch(active, rk, dt, rk4, table, row, cf, ci, ws, limits, work) -> int:
     """:func:`~hexapod_pin._kernels.plant_step.rk_end` per case, the end base at ``table[b, row]``; its work [J] into
     ``work (B,)``. Returns how many active cases ended the step with a status other than ``STATUS_OK``."""
@@ -61,14 +61,14 @@ def end_batch(active, rk, dt, rk4, table, row, cf, ci, ws, limits, work) -> int:
     return bad
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def start_batch(active, rk, table, row, cf, ci, ws) -> None:
     """The tree state of each case's ``rk`` state ``x, V`` at its base ``table[b, row]`` (a run's first step)."""
     for b in active:
         tree_state_rk(rk[b], np.int64(RK_X), table[b, row], cf, ci, ws[b])  # int64: one specialisation
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def observe_batch(active, rk, ws, cf, ci, k, pose, twist, legs, closure, cb) -> None:
     """:func:`~hexapod_pin._kernels.plant_step.rk_observe` per case into row ``k`` of its records; ``cos(beta)`` into
     ``cb (B,)``."""
@@ -77,7 +77,7 @@ def observe_batch(active, rk, ws, cf, ci, k, pose, twist, legs, closure, cb) -> 
         cb[b] = rk_observe(rk[b], ws[b], cf, ci, R, k, pose[b], twist[b], legs[b], closure[b])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def command_batch(active, k, ref_pose, ref_twist, ref_acc, pose, twist, base_pose, base_twist, base_acc, K_P, K_D,
                   full, cf, ci, ws, cmd) -> None:  # fmt: skip
     """The first half of :class:`~hexapod_pin.control.controllers.StabilizationTracking`'s update per case at sample
@@ -93,7 +93,7 @@ def command_batch(active, k, ref_pose, ref_twist, ref_acc, pose, twist, base_pos
             tree_state_poses(pose[b, k], z, cmd[b], base_pose[b, k], z, base_acc[b, k], cf, ci, ws[b])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def moments_batch(active, k, ws, ci, tau, body, twist, platform_only, pitch, out) -> int:
     """The second half: the servo moments ``out (B, 6)`` [N m] from ``tau (B, nv)`` (the internal model's
     ``rnea``); returns how many active cases got a non-finite moment."""

@@ -10,7 +10,7 @@ from numba import njit
 from .rotations import log3, rotation_from_cardan
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def pose_error(ref_pose, pose, e) -> None:
     """``e (6,) = [t_ref - t; log(R_ref R^T)]`` in {I} [m, rad]: the SE(3) pose error of two Cardan poses."""
     R_ref, R = np.empty((3, 3)), np.empty((3, 3))
@@ -25,7 +25,7 @@ def pose_error(ref_pose, pose, e) -> None:
     log3(E, e, 3)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def pd_command(ref_pose, ref_twist, ref_acc, pose, twist, K_P, K_D, out) -> None:
     """``out = A_ref + K_D (V_ref - V) + K_P e`` (eq. 5), ``e`` the pose error (:func:`pose_error`)."""
     e = np.empty(6)

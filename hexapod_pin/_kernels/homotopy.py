@@ -40,14 +40,14 @@ N = 8  # unknowns and equations
 _FAST = {"contract", "reassoc", "nsz", "arcp"}
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _twice(x) -> complex:
     """``2 x`` for a complex ``x`` as ``x + x``: ``2.0 * x`` is a full complex product with ``2 + 0j`` (the zero
     terms cannot be dropped without assuming finite values); the same result for a finite ``x``."""
     return x + x
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _system(z, par, c, F, J) -> None:
     """``F(z; par)`` ``(8,)`` and its Jacobian ``J`` ``(8, 8)`` for leg parameters ``par (6, 7)`` and patch ``c``."""
     e0, e1, e2, e3 = z[0], z[1], z[2], z[3]
@@ -81,7 +81,7 @@ def _system(z, par, c, F, J) -> None:
         F[7] += c[j] * z[j]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _lu_solve(A, b, x) -> bool:
     """Solve ``A x = b`` (8 x 8 complex) by LU with partial pivoting; ``A`` and ``b`` are overwritten. False if
     a pivot is exactly zero."""
@@ -113,7 +113,7 @@ def _lu_solve(A, b, x) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _norm(x) -> float:
     s = 0.0
     for i in range(x.shape[0]):
@@ -121,21 +121,21 @@ def _norm(x) -> float:
     return math.sqrt(s)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _tau(t, gamma):
     """The gamma trick's ``tau(t)`` and ``dtau/dt``."""
     den = 1.0 + (gamma - 1.0) * t
     return gamma * t / den, gamma / (den * den)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _params(par0, dpar, tau, par) -> None:
     for k in range(6):
         for j in range(7):
             par[k, j] = par0[k, j] + tau * dpar[k, j]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _newton_step(z, par, c, F, J, dz) -> bool:
     """One Newton step at fixed parameters: ``z <- z + dz``, ``J dz = -F``."""
     _system(z, par, c, F, J)
@@ -148,7 +148,7 @@ def _newton_step(z, par, c, F, J, dz) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _recip(a) -> complex:
     """``1 / a`` for a nonzero complex ``a``, scaled against overflow (no call to the library division)."""
     s = abs(a.real) + abs(a.imag)
@@ -157,7 +157,7 @@ def _recip(a) -> complex:
     return complex(ar * r, -ai * r)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _lu_factor(A, piv) -> bool:
     """LU with partial pivoting of the 8 x 8 complex ``A`` in place, pivots in ``piv``; False if singular. The
     diagonal holds the reciprocals of ``U``'s pivots (:func:`_lu_apply` multiplies: no complex division there)."""
@@ -184,7 +184,7 @@ def _lu_factor(A, piv) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _lu_apply(A, piv, b, x) -> None:
     """``x = A^{-1} b`` from :func:`_lu_factor`'s ``A, piv``; ``b`` is overwritten."""
     n = N
@@ -204,7 +204,7 @@ def _lu_apply(A, piv, b, x) -> None:
         x[i] = acc * A[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _dmul(p, k, e0, e1, e2, e3):
     """``D e`` of leg ``k`` of the parameters ``p (6, 7)`` (the map ``q -> q a - b q``)."""
     d0, d1, d2, s0, s1, s2 = p[k, 0], p[k, 1], p[k, 2], p[k, 3], p[k, 4], p[k, 5]
@@ -356,7 +356,7 @@ def _taylor_t(Z, V, P, DP, LU, piv, rhs, acc) -> None:
             V[j, 3, k] += g3 + e0 * P[2, k] - (P[3, k] * e2 - P[4, k] * e1)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _pade(Z, delta, out) -> None:
     """The predictor: per component ``i``, the ``[ORDER - 1 / 1]`` Pade approximant of the Taylor polynomial
     ``sum_j Z[j, i] delta^j`` at ``delta``, ``sum_{j < ORDER - 1} Z_j delta^j + Z_{ORDER-1} delta^(ORDER-1) / (1 -
@@ -380,7 +380,7 @@ def _pade(Z, delta, out) -> None:
             out[i] = acc + (a + b * delta) * dd
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _correct(zp, pc, c, F, J, piv, rhs, dz, zn) -> float:
     """Newton's corrector at fixed parameters, at most three steps, in place on ``zp``. Returns the first
     correction (relative to ``zn``) if the iteration converged while contracting, else ``-1``: converged when a
@@ -417,7 +417,7 @@ def _correct(zp, pc, c, F, J, piv, rhs, dz, zn) -> float:
 CORRECTOR_DONE = 1e-12
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_steps=1000, h_min=1e-9, target=1e-3):
     """Track ``starts (n, 8)``, solutions of ``F(z; par0) = 0``, to ``F(z; par1) = 0`` (``par (6, 7)`` complex).
 
@@ -509,7 +509,7 @@ AT_INFINITY = 1e10
 TOWARDS_INFINITY = 1e3
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _translation_size(z) -> float:
     """``|g| |e| / |e . e|``: the size of the translation of a Study point (``|t|`` for a real one)."""
     ee = z[0] * z[0] + z[1] * z[1] + z[2] * z[2] + z[3] * z[3]
@@ -518,7 +518,7 @@ def _translation_size(z) -> float:
     return ng * ne / max(abs(ee), 1e-300)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _endgame(z, t, st, par1, c, F, J, dz, status, p) -> None:
     """Newton at the target parameters from a path's last point (at most six steps), and the path's outcome into
     ``status[p]``: a path whose step size underflowed after ``t = 0.9`` (an ill-conditioned endpoint, such as a
@@ -539,7 +539,7 @@ def _endgame(z, t, st, par1, c, F, J, dz, status, p) -> None:
     status[p] = st
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _system_f(z, par, c, F) -> None:
     """``F(z; par)`` only (8,)."""
     e0, e1, e2, e3 = z[0], z[1], z[2], z[3]
@@ -555,7 +555,7 @@ def _system_f(z, par, c, F) -> None:
     F[7] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def polish(z, par, c, iters, F_out) -> float:
     """Newton on ``F(z; par) = 0`` for ``iters`` steps at most, in place on ``z (8,)``; returns ``|F|`` after."""
     F = np.empty(N, dtype=np.complex128)
@@ -571,14 +571,14 @@ def polish(z, par, c, iters, F_out) -> float:
     return _norm(F)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def jacobian(z, par, c, J) -> None:
     """The Jacobian ``F_z`` ``(8, 8)`` at ``z``."""
     F = np.empty(N, dtype=np.complex128)
     _system(z, par, c, F, J)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def residual_norms(ends, status, par, c, out) -> None:
     """``|F(z; par)|`` ``out (n,)`` at the endpoints ``ends (n, 8)`` whose ``status`` is ``TRACK_OK`` (else 0)."""
     F = np.empty(N, dtype=np.complex128)
@@ -589,7 +589,7 @@ def residual_norms(ends, status, par, c, out) -> None:
             out[i] = _norm(F)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def same_points(key, tol, out) -> None:
     """``out (n, n)`` bool: ``max_j |key[a, j] - key[b, j]| <= tol`` for the points ``key (n, 8)``."""
     n = key.shape[0]
@@ -605,13 +605,13 @@ def same_points(key, tol, out) -> None:
             out[b, a] = ok
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _cabs(a) -> float:
     """``|a|`` as ``sqrt(re^2 + im^2)`` (the library's ``hypot`` is several times slower; no overflow here)."""
     return math.sqrt(a.real * a.real + a.imag * a.imag)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def reciprocal_conditions(z, par, c, out) -> None:
     """Reciprocal 1-norm condition numbers ``1 / (|F_z|_1 |F_z^-1|_1)`` ``out (n,)`` at the points ``z (n, 8)`` (0
     where ``F_z`` is singular); within a factor 8 of the 2-norm one."""

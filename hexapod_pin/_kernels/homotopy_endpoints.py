@@ -28,7 +28,7 @@ from .homotopy import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def projective_key(z, out) -> None:
     """``z (n, 8)`` scaled by its first largest-modulus component, into ``out (n, 8)``: a canonical representative
     of each projective point (as ``study_solver._projective_key``)."""
@@ -43,7 +43,7 @@ def projective_key(z, out) -> None:
             out[i, j] = z[i, j] / d
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _same(key, a, b, tol) -> bool:
     """``max_j |key[a, j] - key[b, j]| <= tol`` (compared squared: no hypot)."""
     tt = tol * tol
@@ -54,7 +54,7 @@ def _same(key, a, b, tol) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def check_round(ends, status, par, c, tol, redo, fin) -> tuple:
     """The checks of one round of tracked paths ``ends (n, 8)``, ``status (n,)`` (``TRACK_*``, updated in place):
     an endpoint marked ``TRACK_OK`` that does not solve the target system (``|F| > 1e-8 (1 + |z|)^2``) failed
@@ -89,7 +89,7 @@ def check_round(ends, status, par, c, tol, redo, fin) -> tuple:
     return n_redo, n_div, n_inf
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _finite(z) -> bool:
     """A finite pose: every entry finite and ``|e| |g| < AT_INFINITY |e . e|``."""
     for j in range(N):
@@ -101,7 +101,7 @@ def _finite(z) -> bool:
     return ne * ng < AT_INFINITY * abs(ee)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def sum_sq(z, off) -> float:
     s = 0.0
     for j in range(off, off + 4):
@@ -109,7 +109,7 @@ def sum_sq(z, off) -> float:
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def real_solutions(zs, par, real_tol, real, R, t) -> int:
     """The real ones of the distinct solutions ``zs (M, 8)``: ``real (M,)`` bool; the first ``K`` rows of ``R (M, 3,
     3)`` and ``t (M, 3)`` (normalised units) get their rotations and translations after Newton in real arithmetic
@@ -140,7 +140,7 @@ def real_solutions(zs, par, real_tol, real, R, t) -> int:
     return K
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _pose(z, R, t) -> None:
     """Rotation ``R (3, 3)`` and translation ``t (3,)`` of real Study coordinates ``z (8,)`` (the real parts), as
     ``study_solver.pose_from_study``: ``R = ((w^2 - v.v) I + 2 v v^T + 2 w [v]x) / (e.e)``,

@@ -268,7 +268,7 @@ def _taylor_lanes(Z, V, P, P0, DP, T, LU, perm, nl, W) -> None:
                 V[_iv(j, 3, k, 1) + ln] += Z[_iz(j, 7, 1) + ln] + w[7]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def lane_arrays(par0, dpar):
     """The flat lane arrays of :func:`_taylor_lanes` (``Z, V, P, P0, DP, T, LU, perm, W``), ``P0`` and ``DP``
     filled from the start parameters ``par0 (6, 7)`` and the difference ``dpar`` in every lane."""
@@ -289,7 +289,7 @@ def lane_arrays(par0, dpar):
     return Zl, Vl, Pl, P0l, DPl, Tl, LUl, perm, W
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def to_lanes(i, z, J, piv, tau, Zl, LUl, perm, Tl) -> None:
     """Lane ``i`` from a path's point ``z (8,)`` at ``tau`` (its parameters ``par0 + tau dpar``), the factors
     ``J, piv`` of :func:`homotopy._lu_factor` (the row swaps as one permutation)."""
@@ -307,7 +307,7 @@ def to_lanes(i, z, J, piv, tau, Zl, LUl, perm, Tl) -> None:
     Tl[LANES + i] = tau.imag
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def from_lanes(i, Zl, Z) -> None:
     """The Taylor coefficients ``Z[1..ORDER]`` ``(ORDER + 1, 8)`` of lane ``i``."""
     for j in range(1, ORDER + 1):
@@ -315,7 +315,7 @@ def from_lanes(i, Zl, Z) -> None:
             Z[j, m] = complex(Zl[_iz(j, m, 0) + i], Zl[_iz(j, m, 1) + i])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_steps=1000, h_min=1e-9, target=1e-3):
     """:func:`hexapod_pin._kernels.homotopy.track_paths` (the same arguments and results) with the Taylor
     coefficients of up to :data:`LANES` paths at a time in lanes (:func:`_taylor_lanes`), the paths advanced in
@@ -326,7 +326,7 @@ def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_
                      max_steps, h_min, target)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _track_group(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_steps, h_min, target) -> None:
     """:func:`track_paths` for at most :data:`LANES` paths."""
     n = starts.shape[0]

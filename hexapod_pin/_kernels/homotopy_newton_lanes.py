@@ -308,7 +308,7 @@ def _correct_lanes(Zp, P, c, zn, live, A, permw, dz, LUl, perm, res, act, first,
             _third(ln, Zp, P, c, zn, LUl, perm, res, first, prev)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _third(ln, Zp, P, c, zn, LUl, perm, res, first, prev) -> None:
     """The third iteration of :func:`homotopy._correct` in lane ``ln`` (scalar)."""
     z = np.empty(N, dtype=np.complex128)
@@ -340,7 +340,7 @@ def _third(ln, Zp, P, c, zn, LUl, perm, res, first, prev) -> None:
         to_lanes(ln, z, J, piv, 0.0j, Zp, LUl, perm, np.empty(2 * LANES))
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_steps=1000, h_min=1e-9, target=1e-3):
     """:func:`hexapod_pin._kernels.homotopy.track_paths` (the same arguments and results) with up to
     :data:`LANES` paths at a time, each in its own lane, the Taylor coefficients, the predictor and the corrector
@@ -351,7 +351,7 @@ def track_paths(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_
                      max_steps, h_min, target)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _finish(ln, pid, Zl, t, st, par1, c, ends, status) -> None:
     """The endgame (:func:`homotopy._endgame`) of the path in lane ``ln``, its endpoint and status."""
     F = np.empty(N, dtype=np.complex128)
@@ -364,7 +364,7 @@ def _finish(ln, pid, Zl, t, st, par1, c, ends, status) -> None:
     ends[pid] = z
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _move(a, b, Zl, LUl, perm, Tl) -> None:
     """Lane ``a``'s point, LU, permutation and ``tau`` into lane ``b``."""
     for r in range(N * 2):
@@ -376,7 +376,7 @@ def _move(a, b, Zl, LUl, perm, Tl) -> None:
     Tl[b], Tl[LANES + b] = Tl[a], Tl[LANES + a]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _track_group(starts, par0, par1, c, gamma, ends, status, steps, rejects, max_steps, h_min, target) -> None:
     """:func:`track_paths` for at most :data:`LANES` paths. The live paths are kept in the lanes ``0..nl-1``: a
     finished path's lane takes the last live lane's path."""

@@ -22,7 +22,7 @@ from .homotopy import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _system_t(z, par, dpar, dtau, Ft) -> None:
     """``dF/dt = dF/dp . dpar * dtau/dt`` ``(8,)`` at ``z`` for parameters ``par (6, 7)``."""
     e0, e1, e2, e3 = z[0], z[1], z[2], z[3]
@@ -45,7 +45,7 @@ def _system_t(z, par, dpar, dtau, Ft) -> None:
     Ft[7] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _velocity(z, t, par0, dpar, gamma, c, par, F, J, Ft, out) -> bool:
     """``dz/dt = -F_z^{-1} F_t`` at ``(z, t)`` into ``out``."""
     tau, dtau = _tau(t, gamma)
@@ -57,7 +57,7 @@ def _velocity(z, t, par0, dpar, gamma, c, par, F, J, Ft, out) -> bool:
     return _lu_solve(J, Ft, out)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def track_paths_rk4(
     starts, par0, par1, c, gamma, ends, status, steps, rejects, max_steps=2000, h_min=1e-10, tol_pred=1e-3
 ):

@@ -13,7 +13,7 @@ from .legs import cone_angle, u_joint_angles
 from .rotations import rotation_from_cardan
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def leg_values(pose, base_pose, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, th, sph) -> bool:
     """:func:`~hexapod_pin.kinematics.inverse.inverse_kinematics` of one pose ``(6,)`` (and base pose ``(6,)`` when
     ``has_base``), compiled: ``R, R_B (3, 3)``; per leg ``(6, 3)``: the arms ``r = R o_i`` and ``rho = R_B u_i``, the

@@ -15,7 +15,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def u_joint_angles(eu0, eu1, eu2):
     """``theta1, theta2`` [rad] of a U-joint whose leg points along ``e_U = (eu0, eu1, eu2)`` (unit) in its mounting
     frame, and ``hypot(eu1, eu2) = |cos theta2|``, from which callers take the angles' cosines and sines."""
@@ -23,7 +23,7 @@ def u_joint_angles(eu0, eu1, eu2):
     return math.atan2(-eu1, eu2), math.atan2(eu0, r12), r12
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def cone_angle(em0, em1, em2, n0, n1, n2) -> float:
     """The spherical joint's cone angle [rad]: between the leg direction ``e_M = (em0, em1, em2)`` (unit) and the
     joint's mounting axis ``n = (n0, n1, n2)``, both in {M}: ``atan2(|e_M x n|, e_M . n)``."""

@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def solve_spd6(M, b, x) -> None:
     """``x = M^-1 b`` for a symmetric positive definite ``M (6, 6)`` (Cholesky, no allocation but the factor)."""
     L = np.zeros((6, 6))
@@ -36,7 +36,7 @@ def solve_spd6(M, b, x) -> None:
         x[i] = acc / L[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def lu_factor6(A: np.ndarray, piv: np.ndarray) -> bool:
     """LU factorisation of ``A (6, 6)`` in place with partial pivoting (row ``c`` swapped with ``piv[c]``);
     ``False`` if a pivot is exactly zero (singular)."""
@@ -60,7 +60,7 @@ def lu_factor6(A: np.ndarray, piv: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def lu_solve6(LU: np.ndarray, piv: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     """``x = A^-1 b`` from :func:`lu_factor6`'s ``LU`` and ``piv``."""
     for r in range(6):
@@ -79,7 +79,7 @@ def lu_solve6(LU: np.ndarray, piv: np.ndarray, b: np.ndarray, x: np.ndarray) -> 
         x[r] = acc / LU[r, r]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def solve_transposed6(J: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     """``x (6,) = J^-T b`` for ``J (6, 6)``: Gaussian elimination with partial pivoting on a copy of ``J^T``.
 
@@ -96,7 +96,7 @@ def solve_transposed6(J: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     lu_solve6(A, piv, b, x)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def condition_number6(J, W) -> float:
     """The 2-norm condition number of ``J (6, 6)``: the ratio of its largest to its smallest singular value, by
     one-sided Jacobi rotations on a copy in ``W (6, 6)`` (accurate singular values to a few ulp relative; a few
@@ -136,7 +136,7 @@ def condition_number6(J, W) -> float:
     return hi / max(lo, 2.2250738585072014e-308)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def condition_bound6(J, W) -> float:
     """An upper bound on the 2-norm condition number of ``J (6, 6)``, at most 6 times it: ``||J||_F ||J^-1||_F``
     (the inverse by Gauss-Jordan elimination with partial pivoting in ``W (6, 6)``, its columns left permuted: the

@@ -44,7 +44,7 @@ from .linalg6 import condition_bound6, condition_number6
 FAST_MARGIN_GUARD = 1e-9
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
     """:func:`workspace_margins` per pose ``(N, 6)`` (``base_pose (N, 6)``, or ``(0, 6)`` for a base at rest at
     {I}), compiled, into ``f (N, WM_SIZE)`` and ``ints (N, 8)``: the clearance partners (6), the limiting
@@ -123,7 +123,7 @@ def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
     return zero
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def smallest_margins_batch(pose, base_pose, dc, out, gate) -> float:
     """``out (N,)``: :func:`margins_batch`'s smallest margin per pose, one pose at a time (no other output), NaN
     for a pose with a leg of zero length; returns the smallest of them (NaN if any is: it fails every test).

@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rotation_from_cardan(angles: np.ndarray, R: np.ndarray) -> None:
     """``R = Rx(alpha) Ry(beta) Rz(gamma)`` into ``R (3, 3)`` from ``angles[0:3] = (alpha, beta, gamma)`` [rad]."""
     ca, cb, cg = math.cos(angles[0]), math.cos(angles[1]), math.cos(angles[2])
@@ -40,7 +40,7 @@ def rotation_from_cardan(angles: np.ndarray, R: np.ndarray) -> None:
     R[2, 2] = ca * cb
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def cardan_from_rotation(R: np.ndarray, pose: np.ndarray) -> float:
     """The Cardan angles of ``R`` into ``pose[3:6]``, ``beta`` in [-pi/2, pi/2]; returns ``cos(beta)`` so that the
     caller can refuse the singularity at ``beta = +-90 deg`` (where alpha and gamma are not separable)."""
@@ -51,7 +51,7 @@ def cardan_from_rotation(R: np.ndarray, pose: np.ndarray) -> float:
     return cb
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
     """``R (3, 3)`` of the unit quaternion ``x[k:k+4] = (qx, qy, qz, qw)``."""
     qx, qy, qz, qw = x[k], x[k + 1], x[k + 2], x[k + 3]
@@ -66,7 +66,7 @@ def quaternion_to_rotation(x: np.ndarray, k: int, R: np.ndarray) -> None:
     R[2, 2] = 1.0 - 2.0 * (qx * qx + qy * qy)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def quaternion_from_rotation(R: np.ndarray, out: np.ndarray, k: int) -> None:
     """Unit quaternion ``(x, y, z, w)`` of ``R`` into ``out[k:k+4]``, ``w >= 0``.
 
@@ -92,7 +92,7 @@ def quaternion_from_rotation(R: np.ndarray, out: np.ndarray, k: int) -> None:
     out[k], out[k + 1], out[k + 2], out[k + 3] = x / n, y / n, z / n, w / n
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def log3(R: np.ndarray, out: np.ndarray, k: int) -> None:
     """The rotation vector of ``R`` into ``out[k:k+3]`` (as ``pin.log3``; a test compares them up to pi).
 
@@ -126,7 +126,7 @@ def log3(R: np.ndarray, out: np.ndarray, k: int) -> None:
         out[k], out[k + 1], out[k + 2] = th * a[0], th * a[1], th * a[2]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def exp3(theta: np.ndarray, E: np.ndarray) -> None:
     """Rodrigues' formula: ``E = exp(theta^) = I + c1 K + c2 K^2`` ``(3, 3)``, ``K = theta^``, for the rotation
     vector ``theta[0:3]`` [rad]; below 1e-8 rad the series ``c1 = 1 - x^2/6``, ``c2 = 1/2 - x^2/24`` (exact in
@@ -146,7 +146,7 @@ def exp3(theta: np.ndarray, E: np.ndarray) -> None:
             E[i, j] = ((1.0 if i == j else 0.0) + c1 * K[i, j]) + c2 * kk
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rotate(theta: np.ndarray, R: np.ndarray) -> None:
     """``R <- exp(theta^) R`` in place (:func:`exp3`): a rotation-vector update on the {I} side."""
     E, P = np.empty((3, 3)), np.empty((3, 3))
@@ -168,7 +168,7 @@ TO_ROTATION_FROM_QUATERNION = 3  # (x, y, z, w) (N, 4) -> R (N, 9)
 TO_EXP3 = 4  # rotation vectors (N, 3) -> R (N, 9)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def convert_batch(kind: int, x: np.ndarray, out: np.ndarray) -> float:
     """One conversion ``kind`` (``TO_*``) per row of ``x (N, m)`` into ``out (N, n)`` (rotations as rows of 9,
     row-major). Returns the smallest ``cos(beta)`` for ``TO_CARDAN`` (``inf`` for an empty batch), else 0."""

@@ -28,7 +28,7 @@ from .projections import platform_accelerations, platform_forces_batch, platform
 from .tree import _views, tree_state_poses
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, has_base, check, dc, cf, ci, ws) -> float:
     """One sample's values checked (every one finite and within ``MAX_MAGNITUDE``, else ``-inf`` is returned at
     once), its smallest workspace margin (``check``; :func:`~hexapod_pin.kinematics.workspace.margins_batch`, the values
@@ -51,7 +51,7 @@ def single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, has_b
     return margin
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _bad6(x) -> bool:
     """Whether a value of ``x (6,)`` is NaN, infinite or beyond ``MAX_MAGNITUDE``."""
     for i in range(6):
@@ -60,7 +60,7 @@ def _bad6(x) -> bool:
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def single_sample_terms(ws, ci, M_t, h_t, g_t, gravity, A, A_B, pitch, out) -> None:
     """The platform dynamics' compiled calls (:func:`hexapod_pin.dynamics.platform.inverse_dynamics`) for one sample of
     the single-call buffer ``ws``, into ``out (SD_SIZE,)``: ``M, M_B`` (36 each), a copy of ``J_p`` (36), ``G, g, F``
@@ -85,7 +85,7 @@ def single_sample_terms(ws, ci, M_t, h_t, g_t, gravity, A, A_B, pitch, out) -> N
         out[SD_MOMENTS + i] = pitch * F[i]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def single_sample_forward(ws, ci, M_t, h_t, g_t, gravity, tau, A_B, moving, pitch, terms, out) -> bool:
     """:func:`forward_dynamics` of one sample of the single-call buffer ``ws``: :func:`single_sample_terms` into
     ``terms (SD_SIZE,)`` (its condition number for the singular-``J_p`` check), then

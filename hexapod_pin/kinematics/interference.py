@@ -102,7 +102,7 @@ def clearances_batch(design: HexapodDesign, pose: np.ndarray, base_pose: np.ndar
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _clearances(pose, base_pose, anchors, base_anchors, radius, exclusion, plates, c, k) -> None:
     R, R_B = np.empty((3, 3)), np.empty((3, 3))
     u, o = np.empty((6, 3)), np.empty((6, 3))
