@@ -221,10 +221,16 @@ def main(argv: list[str] | None = None) -> dict:
         f"On the URDF's mimic model ({mimic!r}; `pin.rnea` {1e6 * float(np.median(t['mimic_rnea'])):.1f} us, "
         f"`pin.crba` {1e6 * float(np.median(t['mimic_crba'])):.1f} us in the same rounds):",
         "",
-        "| call | time [us] | / (crba + rnea) of the mimic model |",
+        "| call | time [us] | ratio to the mimic model's / (crba + rnea), or / rnea (no model) |",
         "| --- | ---: | ---: |",
     ]
     lines += [f"| `{k}` | {r['us']:.1f} | {r['ratio_crba_rnea']:.1f} |" for k, r in mimic_rows.items()]
+    # The model-free calls against the mimic model's rnea: the unit the targets were written in.
+    for r in rows:
+        if r["against"] == "rnea":
+            ratio = float(np.median(t[r["call"]] / t["mimic_rnea"]))
+            mimic_rows[r["call"]] = {"us": r["us"], "ratio_rnea": ratio}
+            lines.append(f"| `{r['call']}` (no model) | {r['us']:.1f} | {ratio:.1f} x the mimic model's `rnea` |")
     result: dict = {"rounds": rounds, "inner": inner, "rnea_us": us_rnea, "crba_us": us_crba, "rows": rows,
                     "mimic_rows": mimic_rows}  # fmt: skip
     if not (args.quick or args.no_first_run):
