@@ -177,3 +177,6 @@ WM_B, WM_STROKE, WM_U, WM_S, WM_CLEAR, WM_NORM, WM_COND, WM_MARGIN, WM_SIZE = 0,
 # The single-sample dynamics' result row (hexapod_pin._kernels.single_sample): M, M_B, a copy of J_p (6 x 6 each),
 # G, g, F, the servo moments (6 each), the 1-norm condition number of J_p^T.
 SD_M, SD_M_B, SD_J_P, SD_G, SD_g, SD_F, SD_MOMENTS, SD_COND, SD_SIZE = 0, 36, 72, 108, 114, 120, 126, 132, 133
+#: For Python: the row's three matrices ``M, M_B, J_p`` and its four vectors ``G, g, F, servo_moments``, each set
+#: consecutive and in that order (``tests/test_layering.py`` holds it).
+SD_MATRICES, SD_VECTORS = slice(SD_M, SD_G), slice(SD_G, SD_COND)

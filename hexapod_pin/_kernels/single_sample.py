@@ -31,7 +31,7 @@ from .tree import _views, tree_state_poses
 @njit(cache=True, no_cfunc_wrapper=True)
 def single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, has_base, check, dc, cf, ci, ws) -> float:
     """One sample's values checked (every one finite and within ``MAX_MAGNITUDE``, else ``-inf`` is returned at
-    once), its smallest workspace margin (``check``; :func:`~hexapod_pin.kinematics.workspace.margins_batch`, the values
+    once), its smallest workspace margin (``check``; :func:`~hexapod_pin._kernels.margins.margins_batch`, the values
     of :func:`~hexapod_pin.kinematics.workspace.workspace_margins`) and its tree state with zero accelerations into
     ``ws`` (:func:`~hexapod_pin._kernels.tree.tree_state_poses`). Returns the margin (``inf`` unchecked), NaN when a leg
     has zero length."""
@@ -87,8 +87,8 @@ def single_sample_terms(ws, ci, M_t, h_t, g_t, gravity, A, A_B, pitch, out) -> N
 
 @njit(cache=True, no_cfunc_wrapper=True)
 def single_sample_forward(ws, ci, M_t, h_t, g_t, gravity, tau, A_B, moving, pitch, terms, out) -> bool:
-    """:func:`forward_dynamics` of one sample of the single-call buffer ``ws``: :func:`single_sample_terms` into
-    ``terms (SD_SIZE,)`` (its condition number for the singular-``J_p`` check), then
+    """:func:`~hexapod_pin.dynamics.platform.forward_dynamics` of one sample of the single-call buffer ``ws``:
+    :func:`single_sample_terms` into ``terms (SD_SIZE,)`` (its condition number for the singular-``J_p`` check), then
     :func:`~hexapod_pin._kernels.projections.platform_accelerations` into ``out (1, 6)``; ``False`` if ``M`` is exactly
     singular."""
     single_sample_terms(ws, ci, M_t, h_t, g_t, gravity, np.zeros(6), A_B, pitch, terms)  # not _ZERO_6: read-only here

@@ -31,7 +31,7 @@ import os
 import numpy as np
 import pinocchio as pin
 
-from .._kernels.layout import SD_COND, SD_SIZE
+from .._kernels.layout import SD_COND, SD_G, SD_J_P, SD_SIZE
 from .._kernels.projections import platform_accelerations, platform_forces_batch, platform_terms_batch
 from .._kernels.single_sample import single_sample_forward
 from ..design.hexapod import HexapodDesign
@@ -51,7 +51,7 @@ from .result import (
     _States,
     _zeros,
 )
-from .single_call import SD_MATRICES, _fast_state, _inverse_1, _result_1, _state_1, _tree_terms_1
+from .single_call import _fast_state, _result_1, _state_1, _tree_terms_1
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
@@ -90,7 +90,7 @@ def platform_dynamics(
     hm = as_model(model)
     ss = _fast_state(hm, pose, twist, None, base_pose, base_twist, None, check_workspace)
     if ss is not None:
-        return _result_1(hm, ss, None, None)
+        return _result_1(hm, ss, _ZERO_6, _ZERO_6)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, None, None)
 
@@ -128,7 +128,8 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
     n, nv = st.q.shape[0], hm.nv
     if n == 1:
         ss = hm.single_call_state  # _state_1 filled it
-        return _result_1(hm, ss, None if A is None else A.reshape(6), None if Ab is None else Ab.reshape(6))
+        c = _contiguous
+        return _result_1(hm, ss, _ZERO_6 if A is None else c(A.reshape(6)), _ZERO_6 if Ab is None else c(Ab.reshape(6)))
     M, M_B = np.empty((n, 6, 6)), np.empty((n, 6, 6))
     G, g = np.empty((n, 6)), np.empty((n, 6))
     chunk = max(1, min(n, _CHUNK))  # the tree terms of a chunk of samples, then one compiled projection per chunk
@@ -216,7 +217,7 @@ def inverse_dynamics(
     ss = _fast_state(hm, pose, twist, acceleration, base_pose, base_twist, base_acceleration, check_workspace)
     if ss is not None:
         Ab = None if base_acceleration is None else base_acceleration.reshape(6)  # type: ignore[union-attr]
-        return _inverse_1(hm, ss, acceleration.reshape(6), _ZERO_6 if Ab is None else Ab)  # type: ignore[union-attr]
+        return _result_1(hm, ss, acceleration.reshape(6), _ZERO_6 if Ab is None else Ab)  # type: ignore[union-attr]
     p = pose_batch(pose, "pose")
     n = p.shape[0]
     A = pose_batch(acceleration, "acceleration", n)
@@ -260,7 +261,7 @@ def forward_dynamics(
         solved = single_sample_forward(ss.ws, hm.ci, M_t, h_t, g_t, gravity, servo_moments.reshape(6), Ab, moving,  # type: ignore[union-attr]
                                        hm.design.pitch, sd, out)  # fmt: skip
         if not 6.0 * sd[SD_COND] < PARALLEL_SINGULAR_COND:
-            _check_singular(sd[SD_COND:SD_SIZE], sd[SD_MATRICES].reshape(3, 1, 6, 6)[2])
+            _check_singular(sd[SD_COND:SD_SIZE], sd[SD_J_P:SD_G].reshape(1, 6, 6))
         if solved:
             return out
     p = pose_batch(pose, "pose")

@@ -12,8 +12,6 @@ from ..errors import SingularityError
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
 from ..model.hexapod_model import HexapodModel
 
-_OBJECT_NEW, _OBJECT_SETATTR = object.__new__, object.__setattr__
-
 
 @dataclass(frozen=True)
 class DynamicsResult:

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import LIMIT_TOLERANCE
-from .._kernels.layout import SD_COND, SD_G, SD_J_P, SD_M, SD_SIZE
+from .._kernels.layout import SD_COND, SD_MATRICES, SD_SIZE, SD_VECTORS
 from .._kernels.margins import FAST_MARGIN_GUARD
 from .._kernels.single_sample import single_sample_state, single_sample_terms
 from ..kinematics.inverse import design_constants, refuse_zero_length
@@ -17,8 +17,6 @@ from ..kinematics.workspace import check_pose
 from ..model.hexapod_model import HexapodModel
 from ..model.sample_state import SampleState
 from .result import (
-    _OBJECT_NEW,
-    _OBJECT_SETATTR,
     _ZERO_1,
     _ZERO_6,
     DynamicsResult,
@@ -40,8 +38,7 @@ def _state_1(
     c = _contiguous
     zz = _ZERO_1 if z is None else z
     m = single_sample_state(c(p[0]), c(V[0]), _ZERO_6, c(zz[0]), c(Vb[0]), _ZERO_6, z is not None,
-    bool(check_workspace),
-                     design_constants(hm.design), hm.cf, hm.ci, ss.ws)  # fmt: skip
+                            bool(check_workspace), design_constants(hm.design), hm.cf, hm.ci, ss.ws)  # fmt: skip
     if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # near or beyond a limit, or a leg of zero length
         if check_workspace:
             check_pose(hm.design, p, z)  # decides and names the limit (as require_in_workspace)
@@ -82,7 +79,7 @@ def _fast_state(
         return None
     ss = hm.single_call_state
     m = single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, moving, bool(check_workspace),
-                     design_constants(hm.design), hm.cf, hm.ci, ss.ws)  # fmt: skip
+                            design_constants(hm.design), hm.cf, hm.ci, ss.ws)  # fmt: skip
     if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # a bad value, near or beyond a limit, or a zero-length leg
         if m == -np.inf:
             return None
@@ -110,34 +107,12 @@ def _one(x: object) -> np.ndarray | None:
     return x.reshape(6) if x.ndim == 2 and x.shape[1] == 6 else None
 
 
-def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray | None, Ab: np.ndarray | None) -> DynamicsResult:
+def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray, Ab: np.ndarray) -> DynamicsResult:
     """:func:`_result` of one sample in the single-call buffer ``ss`` (:func:`_state_1`, :func:`_fast_state`;
-    ``A``, ``Ab``: ``(6,)`` or ``None``): the same calls (``crba``, ``rnea``, the compiled projections and forces),
-    without the batch's loops and chunks."""
+    ``A``, ``Ab``: C-contiguous writable ``(6,)``, zeros when absent): the same calls (``crba``, ``rnea``, the
+    compiled projections and forces), without the batch's loops and chunks; the single-sample inverse and platform
+    dynamics' one path, the result's fields set in one step."""
     M_t, h_t, g_t, gravity = _tree_terms_1(hm, ss)
-    sd = np.empty(SD_SIZE)
-    c = _contiguous
-    single_sample_terms(ss.ws, hm.ci, M_t, h_t, g_t, gravity, _ZERO_6 if A is None else c(A),
-                        _ZERO_6 if Ab is None else c(Ab), hm.design.pitch, sd)  # fmt: skip
-    mats, vecs = sd[SD_MATRICES].reshape(3, 1, 6, 6), sd[SD_VECTORS].reshape(4, 1, 6)
-    if not 6.0 * sd[SD_COND] < PARALLEL_SINGULAR_COND:
-        _check_singular(sd[SD_COND:SD_SIZE], mats[2])
-    return _new(DynamicsResult, F=vecs[2], servo_moments=vecs[3], M=mats[0], M_B=mats[1], G=vecs[0], g=vecs[1],
-                J_p=mats[2])  # fmt: skip
-
-
-def _inverse_1(hm: HexapodModel, ss: SampleState, A: np.ndarray, Ab: np.ndarray) -> DynamicsResult:
-    """:func:`_result_1` of the fast path (:func:`_fast_state`): ``A``, ``Ab`` already checked C-contiguous
-    writable ``(6,)``; the same calls, with the result's fields set in one step."""
-    m, d = hm.model, hm.data
-    q = ss.q
-    gravity = m.gravity.vector  # read now (see _gravity_shortcut)
-    M_t = pin.crba(m, d, q, hm.crba_convention)
-    h_t = pin.rnea(m, d, q, ss.v, ss.a)
-    if hm.moving_base and not (gravity[3] or gravity[4] or gravity[5]):
-        g_t = _NO_GRAVITY_1  # a moving base needs no gravity call (platform_terms)
-    else:
-        g_t = pin.computeGeneralizedGravity(m, d, q)
     sd = np.empty(SD_SIZE)
     single_sample_terms(ss.ws, hm.ci, M_t, h_t, g_t, gravity, A, Ab, hm.design.pitch, sd)
     mats, vecs = sd[SD_MATRICES].reshape(3, 1, 6, 6), sd[SD_VECTORS].reshape(4, 1, 6)  # indexed (unpacking is slower)
@@ -164,7 +139,4 @@ def _tree_terms_1(hm: HexapodModel, ss: SampleState) -> tuple[np.ndarray, np.nda
 
 
 _NO_GRAVITY_1 = np.zeros(0)
-#: The single-sample result row's matrices ``M, M_B, J_p`` and vectors ``G, g, F, servo_moments``, each block in
-#: that order (``_kernels/layout.py``'s ``SD_*``).
-SD_MATRICES, SD_VECTORS = slice(SD_M, SD_G), slice(SD_G, SD_COND)
-assert SD_J_P == SD_M + 72 and SD_COND == SD_G + 24
+_OBJECT_NEW, _OBJECT_SETATTR = object.__new__, object.__setattr__
