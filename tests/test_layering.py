@@ -25,6 +25,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "foundation": (
         "errors",
         "_numbers",
+        "_row_results",
         "_version",
         "_entry",
         "_moved",
@@ -301,13 +302,3 @@ def test_no_index_arithmetic_on_the_kernels_buffers_outside_the_kernels():
                 if target in _BUFFERS and numbers and (not names or max(numbers) > 8):
                     bad.append(f"{p.relative_to(PACKAGE)}:{node.lineno}: {ast.unparse(node)}")
     assert not bad, "\n".join(bad)
-
-
-def test_the_single_sample_rows_blocks_are_consecutive():
-    """``SD_MATRICES`` and ``SD_VECTORS`` read ``M, M_B, J_p`` and ``G, g, F, servo_moments`` as blocks of one row:
-    the offsets must lie back to back in that order."""
-    from hexapod_pin._kernels import layout as L
-
-    assert (L.SD_M, L.SD_M_B, L.SD_J_P, L.SD_G) == (0, 36, 72, 108)
-    assert (L.SD_g, L.SD_F, L.SD_MOMENTS, L.SD_COND, L.SD_SIZE) == (114, 120, 126, 132, 133)
-    assert L.SD_MATRICES == slice(L.SD_M, L.SD_M + 3 * 36) and L.SD_VECTORS == slice(L.SD_G, L.SD_G + 4 * 6)

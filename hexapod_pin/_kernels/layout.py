@@ -177,6 +177,14 @@ WM_B, WM_STROKE, WM_U, WM_S, WM_CLEAR, WM_NORM, WM_COND, WM_MARGIN, WM_SIZE = 0,
 # The single-sample dynamics' result row (hexapod_pin._kernels.single_sample): M, M_B, a copy of J_p (6 x 6 each),
 # G, g, F, the servo moments (6 each), the 1-norm condition number of J_p^T.
 SD_M, SD_M_B, SD_J_P, SD_G, SD_g, SD_F, SD_MOMENTS, SD_COND, SD_SIZE = 0, 36, 72, 108, 114, 120, 126, 132, 133
-#: For Python: the row's three matrices ``M, M_B, J_p`` and its four vectors ``G, g, F, servo_moments``, each set
-#: consecutive and in that order (``tests/test_layering.py`` holds it).
-SD_MATRICES, SD_VECTORS = slice(SD_M, SD_G), slice(SD_G, SD_COND)
+#: For Python: the row's blocks by the :class:`~hexapod_pin.dynamics.result.DynamicsResult` field each holds, as
+#: ``(slice, shape)`` with a batch axis of one.
+SD_FIELDS = {
+    "F": (slice(SD_F, SD_F + 6), (1, 6)),
+    "servo_moments": (slice(SD_MOMENTS, SD_MOMENTS + 6), (1, 6)),
+    "M": (slice(SD_M, SD_M + 36), (1, 6, 6)),
+    "M_B": (slice(SD_M_B, SD_M_B + 36), (1, 6, 6)),
+    "G": (slice(SD_G, SD_G + 6), (1, 6)),
+    "g": (slice(SD_g, SD_g + 6), (1, 6)),
+    "J_p": (slice(SD_J_P, SD_J_P + 36), (1, 6, 6)),
+}

@@ -4,13 +4,17 @@ same values as the batched path of :mod:`hexapod_pin.dynamics.platform` (bit for
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, ClassVar
+
 import numpy as np
 import pinocchio as pin
 
 from .._checks import LIMIT_TOLERANCE
-from .._kernels.layout import SD_COND, SD_MATRICES, SD_SIZE, SD_VECTORS
+from .._kernels.layout import SD_COND, SD_FIELDS, SD_G, SD_J_P, SD_SIZE
 from .._kernels.margins import FAST_MARGIN_GUARD
 from .._kernels.single_sample import single_sample_state, single_sample_terms
+from .._row_results import RowFields, row_result
 from ..kinematics.inverse import design_constants, refuse_zero_length
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
 from ..kinematics.workspace import check_pose
@@ -115,13 +119,22 @@ def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray, Ab: np.ndarray) 
     M_t, h_t, g_t, gravity = _tree_terms_1(hm, ss)
     sd = np.empty(SD_SIZE)
     single_sample_terms(ss.ws, hm.ci, M_t, h_t, g_t, gravity, A, Ab, hm.design.pitch, sd)
-    mats, vecs = sd[SD_MATRICES].reshape(3, 1, 6, 6), sd[SD_VECTORS].reshape(4, 1, 6)  # indexed (unpacking is slower)
     if not 6.0 * sd[SD_COND] < PARALLEL_SINGULAR_COND:
-        _check_singular(sd[SD_COND:SD_SIZE], mats[2])
-    obj = _OBJECT_NEW(DynamicsResult)
-    _OBJECT_SETATTR(obj, "__dict__", {"F": vecs[2], "servo_moments": vecs[3], "M": mats[0], "M_B": mats[1],
-                                      "G": vecs[0], "g": vecs[1], "J_p": mats[2]})  # fmt: skip
-    return obj
+        _check_singular(sd[SD_COND:SD_SIZE], sd[SD_J_P:SD_G].reshape(1, 6, 6))
+    return row_result(_OneSampleResult, sd)  # type: ignore[return-value]
+
+
+def _block(part: slice, shape: tuple[int, ...]) -> Callable[[np.ndarray], np.ndarray]:
+    """The view of a row's block ``part`` with ``shape``."""
+    return lambda sd: sd[part].reshape(shape)
+
+
+class _OneSampleResult(RowFields, DynamicsResult):
+    """The :class:`DynamicsResult` of one sample over its compiled row ``sd (SD_SIZE,)``: its fields are views of it
+    with the batch axis of one (``_kernels/layout.py``'s ``SD_FIELDS``), made when first read
+    (:mod:`hexapod_pin._row_results`)."""
+
+    ROW_FIELDS: ClassVar[dict[str, Callable[[Any], Any]]] = {name: _block(*spec) for name, spec in SD_FIELDS.items()}
 
 
 def _tree_terms_1(hm: HexapodModel, ss: SampleState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -139,4 +152,3 @@ def _tree_terms_1(hm: HexapodModel, ss: SampleState) -> tuple[np.ndarray, np.nda
 
 
 _NO_GRAVITY_1 = np.zeros(0)
-_OBJECT_NEW, _OBJECT_SETATTR = object.__new__, object.__setattr__

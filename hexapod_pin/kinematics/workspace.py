@@ -20,13 +20,17 @@ joint angles are undefined: :func:`workspace_margins` and :func:`check_pose` rai
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
 from .._checks import LIMIT_TOLERANCE, as_array, require_design, writable
 from .._kernels.layout import WM_B, WM_CLEAR, WM_COND, WM_MARGIN, WM_NORM, WM_S, WM_SIZE, WM_STROKE, WM_U
 from .._kernels.margins import FAST_MARGIN_GUARD, margins_batch, smallest_margins_batch
+from .._numbers import _MAX_SQUARED
+from .._row_results import RowFields, row_result
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, SingularityError, WorkspaceError
 from ..states import accepts_states
@@ -99,6 +103,26 @@ class WorkspaceReport:
         return np.asarray(LIMITS)[self.limiting]
 
 
+class _OnePoseReport(RowFields, WorkspaceReport):
+    """The :class:`WorkspaceReport` of one pose over the margins kernel's rows ``(f (WM_SIZE,), ints (8,))``: its
+    fields are views of them (0-d for the scalars), made when first read (:mod:`hexapod_pin._row_results`)."""
+
+    ROW_FIELDS: ClassVar[dict[str, Callable[[Any], Any]]] = {
+        "b": lambda r: r[0][WM_B : WM_B + 6],
+        "stroke_margin": lambda r: r[0][WM_STROKE : WM_STROKE + 6],
+        "u_joint_margin": lambda r: r[0][WM_U : WM_U + 6],
+        "spherical_joint_margin": lambda r: r[0][WM_S : WM_S + 6],
+        "condition_number": lambda r: r[0][WM_COND, ...],
+        "leg_clearance": lambda r: r[0][WM_CLEAR : WM_CLEAR + 6],
+        "clearance_partner": lambda r: r[1][0:6],
+        "normalized": lambda r: r[0][WM_NORM : WM_NORM + 6 * len(LIMITS)].reshape(len(LIMITS), 6),
+        "margin": lambda r: r[0][WM_MARGIN, ...],
+        "limiting": lambda r: r[1][6, ...],
+        "limiting_leg": lambda r: r[1][7, ...],
+        "inside": lambda r: np.asarray(r[0][WM_MARGIN] >= -LIMIT_TOLERANCE),
+    }
+
+
 @accepts_states
 def workspace_margins(design: HexapodDesign, pose: object, base_pose: object | None = None) -> WorkspaceReport:
     """Margins of poses ``(..., 6)`` (optionally relative to a moved base) to every workspace limit.
@@ -106,27 +130,17 @@ def workspace_margins(design: HexapodDesign, pose: object, base_pose: object | N
     Raises:
         WorkspaceError: a leg of zero length (beyond the stroke; its joint angles are undefined).
     """
+    return _workspace_margins(design, pose, base_pose)
+
+
+def _workspace_margins(design: HexapodDesign, pose: object, base_pose: object | None) -> WorkspaceReport:
+    """:func:`workspace_margins` (of arrays: :func:`check_pose` calls it past its own state handling)."""
     p, z = _poses(design, pose, base_pose)
     batch = p.shape[:-1]
     f, i = _margins(design, p, z)
+    if not batch:  # one pose: the report's fields are views of the kernel's rows, made when read
+        return row_result(_OnePoseReport, (f[0], i[0]))  # type: ignore[return-value]
     inside = f[:, WM_MARGIN] >= -LIMIT_TOLERANCE
-    if not batch:  # one pose: views of the rows (0-d arrays for the scalars)
-        f, i = f[0], i[0]
-        return _new(
-            WorkspaceReport,
-            b=f[WM_B : WM_B + 6],
-            stroke_margin=f[WM_STROKE : WM_STROKE + 6],
-            u_joint_margin=f[WM_U : WM_U + 6],
-            spherical_joint_margin=f[WM_S : WM_S + 6],
-            condition_number=f[WM_COND, ...],
-            leg_clearance=f[WM_CLEAR : WM_CLEAR + 6],
-            clearance_partner=i[0:6],
-            normalized=f[WM_NORM : WM_NORM + 6 * len(LIMITS)].reshape(len(LIMITS), 6),
-            margin=f[WM_MARGIN, ...],
-            limiting=i[6, ...],
-            limiting_leg=i[7, ...],
-            inside=inside[0, ...],
-        )
     v6 = batch + (6,)
     return _new(
         WorkspaceReport,
@@ -191,7 +205,10 @@ def check_pose(design: HexapodDesign, pose: object, base_pose: object | None = N
     The error names the leg (``None`` for the condition number), the limit, the value and the interval; for leg
     interference a :class:`LegInterferenceError` that also names the other leg or the plate.
     """
-    rep = workspace_margins(design, pose, base_pose)
+    one = _one_pose_inside(design, pose, base_pose)
+    if one is not None:
+        return one
+    rep = _workspace_margins(design, pose, base_pose)
     if rep.inside.all():
         return rep
     bad = np.argwhere(~np.asarray(rep.inside))
@@ -214,6 +231,44 @@ def check_pose(design: HexapodDesign, pose: object, base_pose: object | None = N
         raise LegInterferenceError(leg, int(rep.clearance_partner[idx + (leg,)]), v, design.min_leg_clearance, batch)
     v = float(rep.condition_number[idx])
     raise WorkspaceError(None, "condition", v, 1.0, design.max_condition_number, batch)
+
+
+def _one_pose_inside(design: object, pose: object, base_pose: object | None) -> WorkspaceReport | None:
+    """:func:`check_pose` of one pose ``(6,)`` (and base pose ``(6,)``, or ``None``), each a C-contiguous
+    ``float64`` array of admissible values, when it is inside: the margins in one compiled call, the report over its
+    rows. ``None`` for anything else (another input, a pose outside, a leg of zero length): the full path then checks
+    the inputs and names the problem."""
+    if not isinstance(design, HexapodDesign):
+        return None
+    p = _vector6(pose)
+    if p is None or not p @ p <= _MAX_SQUARED:  # NaN fails too
+        return None
+    z = _NO_BASE
+    if base_pose is not None:
+        zb = _vector6(base_pose)
+        if zb is None or not zb @ zb <= _MAX_SQUARED:
+            return None
+        z = zb.reshape(1, 6)
+    f, i = np.empty((1, WM_SIZE)), np.empty((1, 8), dtype=np.int64)
+    if margins_batch(p.reshape(1, 6), z, design_constants(design), f, i, False):
+        return None
+    if not f[0, WM_MARGIN] >= -LIMIT_TOLERANCE:
+        return None
+    return row_result(_OnePoseReport, (f[0], i[0]))  # type: ignore[return-value]
+
+
+def _vector6(x: object) -> np.ndarray | None:
+    """``x`` when it is a C-contiguous ``float64`` array ``(6,)`` (a writable copy when it is read-only, as a
+    design's ``home_pose``: see :func:`~hexapod_pin._checks.writable`), else ``None``."""
+    if type(x) is not np.ndarray or x.dtype is not _F64 or x.shape != _S6:
+        return None
+    f = x.flags
+    if not f.c_contiguous:
+        return None
+    return x if f.writeable else x.copy()
+
+
+_F64, _S6 = np.dtype(np.float64), (6,)
 
 
 def limit_bounds(design: HexapodDesign) -> tuple[float, float, float, float]:

@@ -1,0 +1,102 @@
+"""One sample's results whose fields are views of a compiled row (:mod:`hexapod_pin._row_results`): the values are
+the full path's, and to a user the result is its dataclass (fields, ``asdict``, ``replace``, ``repr``, copies and
+pickles, which come back as the plain dataclass)."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import pickle
+
+import numpy as np
+import pytest
+
+import hexapod_pin as hp
+from hexapod_pin.kinematics.workspace import LIMITS
+
+DESIGN = hp.HexapodDesign.default()
+NUDGE = np.array([0.01, -0.02, 0.015, 0.03, -0.02, 0.04])
+BASE = np.array([0.002, -0.001, 0.003, 0.01, 0.0, -0.02])
+
+
+def _fields(rep) -> dict:
+    return {f.name: getattr(rep, f.name) for f in dataclasses.fields(hp.WorkspaceReport)}
+
+
+@pytest.mark.parametrize("base", [None, BASE])
+@pytest.mark.parametrize("call", [hp.check_pose, hp.workspace_margins])
+def test_one_pose_report_is_the_batch_row(call, base) -> None:
+    """One pose's report equals row 0 of the same pose as a batch of one, field for field and bit for bit, with the
+    shapes of a pose without a batch axis (0-d scalars)."""
+    pose = DESIGN.home_pose + NUDGE
+    one = call(DESIGN, pose, base)
+    batch = hp.workspace_margins(DESIGN, pose[None], None if base is None else base[None])
+    assert isinstance(one, hp.WorkspaceReport)
+    for name, value in _fields(one).items():
+        row = getattr(batch, name)[0]
+        assert type(value) is np.ndarray and value.shape == row.shape and value.dtype == row.dtype, name
+        assert np.array_equal(value, row), name
+    assert bool(one.inside) and one.limiting_names() == LIMITS[int(one.limiting)]
+
+
+def test_read_only_home_pose_and_shapes() -> None:
+    """The design's read-only home pose takes the one-pose path too (the report equals the full path's); a pose of
+    shape ``(1, 6)`` keeps its batch axis; a pose outside still raises the named error."""
+    home = DESIGN.home_pose
+    assert not home.flags.writeable
+    rep = hp.check_pose(DESIGN, home)
+    assert np.array_equal(rep.b, hp.inverse_kinematics(DESIGN, home).b) and rep.margin.shape == ()
+    assert hp.check_pose(DESIGN, home[None]).b.shape == (1, 6)
+    far = home + np.array([0.0, 0.0, 1.0, 0, 0, 0])
+    with pytest.raises(hp.WorkspaceError, match="stroke"):
+        hp.check_pose(DESIGN, far)
+    with pytest.raises(hp.InputError):
+        hp.check_pose(DESIGN, home + np.array([0, 0, 0, 1e200, 0, 0]))
+    with pytest.raises(hp.InputError):
+        hp.check_pose(DESIGN, home + np.array([0, 0, 0, np.nan, 0, 0]))
+
+
+def test_the_report_behaves_as_its_dataclass() -> None:
+    """``asdict``, ``replace``, ``repr``, ``copy``, ``deepcopy`` and ``pickle`` of a one-pose report: the plain
+    dataclass's behaviour and values (a copy or a pickle is a :class:`WorkspaceReport` itself); the fields are
+    frozen, and an unknown attribute is an ``AttributeError`` naming the dataclass."""
+    rep = hp.check_pose(DESIGN, DESIGN.home_pose + NUDGE)
+    values = _fields(rep)
+    d = dataclasses.asdict(rep)
+    assert d.keys() == values.keys() and all(np.array_equal(d[k], v) for k, v in values.items())
+    assert repr(rep).startswith("WorkspaceReport(b=array(")
+    assert repr(rep) == repr(hp.WorkspaceReport(**values))
+    for other in (copy.copy(rep), copy.deepcopy(rep), pickle.loads(pickle.dumps(rep))):
+        assert type(other) is hp.WorkspaceReport
+        assert all(np.array_equal(getattr(other, k), v) for k, v in values.items())
+    moved = dataclasses.replace(rep, margin=np.array(0.5))
+    assert float(moved.margin) == 0.5 and np.array_equal(moved.b, rep.b)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        rep.margin = np.array(0.0)  # type: ignore[misc]
+    with pytest.raises(AttributeError, match="'WorkspaceReport' object has no attribute 'nope'"):
+        rep.nope  # noqa: B018
+
+
+def test_the_single_sample_dynamics_result() -> None:
+    """The inverse dynamics of one sample: a :class:`DynamicsResult` with the batch axis of one, whose fields are
+    the batch path's (a batch of two, the sample twice) to round-off; its copies and pickles are plain
+    :class:`DynamicsResult` with the same values, and ``J_p^T F = M A + G + g`` holds on its fields."""
+    hm = hp.HexapodModel(DESIGN)
+    rng = np.random.default_rng(3)
+    pose = DESIGN.home_pose + NUDGE
+    twist, acc = rng.uniform(-0.2, 0.2, 6), rng.uniform(-2.0, 2.0, 6)
+    one = hp.inverse_dynamics(hm, pose, twist, acc)
+    two = hp.inverse_dynamics(hm, np.stack([pose, pose]), np.stack([twist, twist]), np.stack([acc, acc]))
+    assert isinstance(one, hp.DynamicsResult) and type(one) is not hp.DynamicsResult
+    for f in dataclasses.fields(hp.DynamicsResult):
+        value, batch = getattr(one, f.name), getattr(two, f.name)
+        assert value.shape == (1,) + batch.shape[1:], f.name
+        scale = max(1.0, float(np.max(np.abs(batch))))
+        assert np.max(np.abs(value[0] - batch[0])) <= 1e-12 * scale, f.name
+    rhs = one.M[0] @ acc + one.G[0] + one.g[0]
+    assert np.max(np.abs(one.J_p[0].T @ one.F[0] - rhs)) <= 1e-10 * np.max(np.abs(rhs))
+    assert np.array_equal(one.servo_moments, DESIGN.pitch * one.F)
+    for other in (copy.deepcopy(one), pickle.loads(pickle.dumps(one))):
+        assert type(other) is hp.DynamicsResult
+        assert all(np.array_equal(getattr(other, f.name), getattr(one, f.name)) for f in dataclasses.fields(other))
+    assert repr(one).startswith("DynamicsResult(F=array(")
