@@ -19,7 +19,6 @@ import numbers
 import numpy as np
 
 from ._numbers import (  # noqa: F401  (re-exported: the shared checks' public names)
-    _MAX_SQUARED,
     MAX_MAGNITUDE,
     _bounded,
     _fmt,
@@ -28,6 +27,7 @@ from ._numbers import (  # noqa: F401  (re-exported: the shared checks' public n
     _shown,
     as_array,
     as_scalar,
+    bounded_small,
 )
 from .design.hexapod import HexapodDesign
 from .errors import InputError, InputTypeError
@@ -103,7 +103,7 @@ def as_vectors(names: tuple[str, ...], values: tuple[object, ...], size: int = 6
             value beyond :data:`MAX_MAGNITUDE`.
     """
     out = []
-    total = 0.0
+    ok = True
     for name, x in zip(names, values, strict=True):
         if type(x) is np.ndarray and x.dtype == np.float64:
             a = x
@@ -111,9 +111,9 @@ def as_vectors(names: tuple[str, ...], values: tuple[object, ...], size: int = 6
             a = _numeric(x, name, f"a numeric array of shape ({size},)")
         if a.shape != (size,):
             raise InputError(f"{name}: expected shape ({size},), got {a.shape}")
-        total += float(a @ a)
         out.append(a)
-    if not total <= _MAX_SQUARED:  # NaN, infinity or a large value somewhere: find and name it
+        ok = ok and bounded_small(a)
+    if not ok:  # NaN, infinity or a large value somewhere: find and name it
         for name, a in zip(names, out, strict=True):
             as_array(a, name, (size,))
     return tuple(out)
@@ -148,7 +148,7 @@ def as_vector(x: object, name: str, size: int) -> np.ndarray:
         if a.shape != (size,):
             raise InputError(f"{name}: expected shape ({size},), got {a.shape}")
         a = np.ascontiguousarray(a, dtype=float)
-    if not float(a @ a) <= _MAX_SQUARED:  # NaN, infinity or a large value somewhere: name it if it is one
+    if not bounded_small(a):  # NaN, infinity or a large value somewhere: name it if it is one
         _refuse_bad_values(a, name)
     return a
 
@@ -168,9 +168,9 @@ def as_vectors_quick(names: tuple[str, ...], values: tuple[object, ...], size: i
     for x in values:
         if type(x) is not np.ndarray or x.dtype != _F64 or x.shape != (size,):
             return as_vectors(names, values, size)
-    s = np.concatenate(values)
-    if not float(s @ s) <= _MAX_SQUARED:
-        return as_vectors(names, values, size)
+    for x in values:
+        if not bounded_small(x):
+            return as_vectors(names, values, size)
     return values  # type: ignore[return-value]
 
 
@@ -182,8 +182,7 @@ def as_array_quick(x: object, name: str, tail: tuple[int, ...]) -> np.ndarray:
     trailing shape and admissible values (the common case of a single call; ``x`` itself is returned, as
     :func:`as_array` does); anything else goes through :func:`as_array`, which converts or names the problem."""
     if type(x) is np.ndarray and x.dtype == _F64 and x.shape[x.ndim - len(tail) :] == tail and x.size <= _SMALL:
-        f = x.reshape(-1)
-        if x.ndim >= len(tail) and float(f @ f) <= _MAX_SQUARED:
+        if x.ndim >= len(tail) and bounded_small(x):
             return x
     return as_array(x, name, tail)
 

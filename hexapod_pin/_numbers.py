@@ -66,16 +66,27 @@ def as_array(x: object, name: str, tail: tuple[int, ...]) -> np.ndarray:
 
 
 def _bounded(a: np.ndarray) -> bool:
-    """Whether every value of ``a`` is finite and within :data:`MAX_MAGNITUDE` (NaN fails): a dot product for small
-    arrays (one call), the largest and smallest value for large ones (no temporary, no BLAS threads); a small
-    array of admissible values whose squares add up beyond ``MAX_MAGNITUDE ** 2`` fails too (then the exact test
-    decides)."""
+    """Whether every value of ``a`` is finite and within :data:`MAX_MAGNITUDE` (NaN fails): its 2-norm for small
+    arrays (:func:`bounded_small`), the largest and smallest value for large ones (no temporary, no BLAS threads)."""
+    if a.size <= _SMALL:
+        return bounded_small(a)
     f = a.reshape(-1)
-    if f.size <= _SMALL:
-        return float(f @ f) <= _MAX_SQUARED
     return bool(f.max() <= MAX_MAGNITUDE) and bool(f.min() >= -MAX_MAGNITUDE)
 
 
+def bounded_small(a: np.ndarray) -> bool:
+    """Whether the 2-norm of the ``float64`` array ``a`` (a few dozen values) is at most :data:`MAX_MAGNITUDE`:
+    then every value is finite and admissible (NaN and infinity fail). Admissible values whose norm is larger fail
+    too: the callers' exact test then decides. ``math.hypot`` of the values (no overflow) up to :data:`_HYPOT_MAX`
+    of them, a quarter of a dot product's cost for six; a dot product beyond."""
+    if a.size <= _HYPOT_MAX:
+        return math.hypot(*(a.tolist() if a.ndim == 1 else a.ravel().tolist())) <= MAX_MAGNITUDE
+    f = a.reshape(-1)
+    return float(f @ f) <= _MAX_SQUARED
+
+
+#: :func:`bounded_small` sums with ``math.hypot`` up to this many values (faster than ``f @ f`` below it).
+_HYPOT_MAX = 36
 _SMALL = 64
 
 

@@ -29,7 +29,7 @@ import numpy as np
 from .._checks import LIMIT_TOLERANCE, as_array, require_design, writable
 from .._kernels.layout import WM_B, WM_CLEAR, WM_COND, WM_MARGIN, WM_NORM, WM_S, WM_SIZE, WM_STROKE, WM_U
 from .._kernels.margins import FAST_MARGIN_GUARD, margins_batch, smallest_margins_batch
-from .._numbers import _MAX_SQUARED
+from .._numbers import bounded_small
 from .._row_results import RowFields, row_result
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, SingularityError, WorkspaceError
@@ -241,12 +241,12 @@ def _one_pose_inside(design: object, pose: object, base_pose: object | None) -> 
     if not isinstance(design, HexapodDesign):
         return None
     p = _vector6(pose)
-    if p is None or not p @ p <= _MAX_SQUARED:  # NaN fails too
+    if p is None or not bounded_small(p):
         return None
     z = _NO_BASE
     if base_pose is not None:
         zb = _vector6(base_pose)
-        if zb is None or not zb @ zb <= _MAX_SQUARED:
+        if zb is None or not bounded_small(zb):
             return None
         z = zb.reshape(1, 6)
     f, i = np.empty((1, WM_SIZE)), np.empty((1, 8), dtype=np.int64)
