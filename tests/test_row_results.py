@@ -100,3 +100,22 @@ def test_the_single_sample_dynamics_result() -> None:
         assert type(other) is hp.DynamicsResult
         assert all(np.array_equal(getattr(other, f.name), getattr(one, f.name)) for f in dataclasses.fields(other))
     assert repr(one).startswith("DynamicsResult(F=array(")
+
+
+@pytest.mark.parametrize("spindle", ["helical", "mimic"])
+@pytest.mark.parametrize("n", [3, 20], ids=["loop", "parallel rnea"])
+def test_forward_dynamics_single_equals_batch_bit_for_bit(spindle, n) -> None:
+    """The forward dynamics of one sample is the batch's formula (``platform_forward``) on the same tree terms: a
+    batch (below and above the parallel ``rnea``'s size) equals its samples one by one, bit for bit, with and
+    without base motion; and it inverts the inverse dynamics."""
+    hm = hp.HexapodModel(DESIGN, spindle=spindle)
+    rng = np.random.default_rng(5)
+    P = DESIGN.home_pose + rng.uniform(-1, 1, (n, 6)) * [0.01, 0.01, 0.01, 0.03, 0.03, 0.03]
+    V, T = rng.uniform(-0.1, 0.1, (n, 6)), rng.uniform(-1, 1, (n, 6))
+    moving = (rng.uniform(-1, 1, (n, 6)) * 0.003, 0.5 * V, rng.uniform(-1, 1, (n, 6)))
+    for base in ((), moving):
+        batch = hp.forward_dynamics(hm, P, V, T, *base)
+        single = np.concatenate([hp.forward_dynamics(hm, P[k], V[k], T[k], *(x[k] for x in base)) for k in range(n)])
+        assert np.array_equal(batch, single)
+        back = hp.inverse_dynamics(hm, P, V, batch, *base).servo_moments
+        assert np.max(np.abs(back - T)) <= 1e-9 * np.max(np.abs(T))

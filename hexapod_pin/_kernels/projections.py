@@ -139,22 +139,88 @@ def platform_forces_batch(M, M_B, G, g, A, A_B, J_p, F, cond) -> None:
         lu_solve6(LU, piv, rhs, x)
         for c in range(6):
             F[k, c] = x[c]
-        norm_inv = 0.0  # the inverse's 1-norm, column by column
-        for c in range(6):
-            for r in range(6):
-                e[r] = 1.0 if r == c else 0.0
-            lu_solve6(LU, piv, e, x)
-            col = 0.0
-            for r in range(6):
-                col += abs(x[r])
-            norm_inv = max(norm_inv, col)
-        norm = 0.0  # the 1-norm of J_p^T: the largest row sum of J_p
+        cond[k] = cond1_from_lu(J_p[k], LU, piv, e, x)
+
+
+@njit(cache=True, no_cfunc_wrapper=True)
+def cond1_from_lu(J, LU, piv, e, x) -> float:
+    """The 1-norm condition number of ``J^T`` for ``J (6, 6)``, from the LU of ``J^T`` (:func:`lu_factor6`'s ``LU``
+    and ``piv``): the inverse's 1-norm column by column, times the largest row sum of ``J``. ``e, x``: scratch
+    ``(6,)``."""
+    norm_inv = 0.0
+    for c in range(6):
         for r in range(6):
-            row = 0.0
+            e[r] = 1.0 if r == c else 0.0
+        lu_solve6(LU, piv, e, x)
+        col = 0.0
+        for r in range(6):
+            col += abs(x[r])
+        norm_inv = max(norm_inv, col)
+    norm = 0.0
+    for r in range(6):
+        row = 0.0
+        for c in range(6):
+            row += abs(J[r, c])
+        norm = max(norm, row)
+    return norm * norm_inv
+
+
+@njit(cache=True, no_cfunc_wrapper=True)
+def platform_forward(S_P, S_B, M_t, h_t, J_p, tau, pitch, A_B, moving, ci, out) -> float:
+    """The forward dynamics of one sample: ``out (6,) = M^-1 (J_p^T tau / pitch - S_P^T h_t - M_B A_B)`` with
+    ``M = S_P^T M_t S_P`` and ``M_B A_B = S_P^T M_t S_B A_B`` (only when ``moving``), from the tree's
+    ``M_t = crba(q)`` and ``h_t = rnea(q, v, c)`` alone: ``S_P^T h_t = G + g`` (:func:`platform_terms`), so that
+    neither ``G`` and ``g`` apart nor a gravity call is needed.
+
+    Returns the 1-norm condition number of ``J_p^T`` (:func:`cond1_from_lu`; ``inf`` when singular) for the
+    caller's singular-``J_p`` check, or ``-1.0`` when ``M`` is exactly singular (``out`` is then not written)."""
+    nv = M_t.shape[0]
+    lo, hi = _pattern_offsets(ci)[2:]
+    MS, M = np.empty((nv, 6)), np.empty((6, 6))
+    LU, piv = np.empty((6, 6)), np.empty(6, dtype=np.int64)
+    rhs, e, x = np.empty(6), np.empty(6), np.empty(6)
+    for i in range(6):
+        for j in range(6):
+            LU[i, j] = J_p[j, i]
+    cond = cond1_from_lu(J_p, LU, piv, e, x) if lu_factor6(LU, piv) else np.inf
+    project(S_P, h_t, rhs)
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += J_p[j, i] * (tau[j] / pitch)
+        rhs[i] = acc - rhs[i]
+    if moving:  # - S_P^T (M_t S_B) A_B
+        mass_times(M_t, S_B, ci, 1, True, MS)
+        for i in range(lo, hi):
+            w = 0.0
             for c in range(6):
-                row += abs(J_p[k, r, c])
-            norm = max(norm, row)
-        cond[k] = norm * norm_inv
+                w += MS[i, c] * A_B[c]
+            for r in range(6):
+                rhs[r] -= S_P[i, r] * w
+    mass_times(M_t, S_P, ci, 0, True, MS)
+    platform_transpose_times(S_P, MS, ci, True, M)
+    for i in range(6):
+        for j in range(6):
+            LU[i, j] = M[i, j]
+    if not lu_factor6(LU, piv):
+        return -1.0
+    lu_solve6(LU, piv, rhs, x)
+    for i in range(6):
+        out[i] = x[i]
+    return cond
+
+
+@njit(cache=True, no_cfunc_wrapper=True)
+def platform_forward_batch(S_P, S_B, M_t, h_t, J_p, tau, pitch, A_B, moving, ci, out, cond) -> bool:
+    """:func:`platform_forward` over a batch: every array gains a leading ``(N,)`` (``A_B`` unread unless
+    ``moving``) except ``ci``; ``cond (N,)``. ``False`` if an ``M`` is exactly singular (``out`` incomplete)."""
+    for k in range(S_P.shape[0]):
+        c = platform_forward(S_P[k], S_B[k], M_t[k], h_t[k], J_p[k], tau[k], pitch, A_B[k if moving else 0], moving,
+                             ci, out[k])  # fmt: skip
+        if c < 0.0:
+            return False
+        cond[k] = c
+    return True
 
 
 @njit(cache=True, no_cfunc_wrapper=True)
@@ -217,28 +283,3 @@ def servo_moments_from_tree(ws, ci, tau, body, twist, platform_only, pitch, out)
     solve_transposed6(J_p, rhs, out)
     for i in range(6):
         out[i] *= pitch
-
-
-@njit(cache=True, no_cfunc_wrapper=True)
-def platform_accelerations(M, M_B, G, g, J_p, tau, pitch, A_B, moving, out) -> bool:
-    """``out (N, 6) = M^-1 (J_p^T tau / pitch - G - g - M_B A_B)`` per sample (``A_B`` only when ``moving``), by
-    a pivoted LU; ``False`` if an ``M`` is exactly singular (then ``out`` is incomplete)."""
-    LU, rhs, piv = np.empty((6, 6)), np.empty(6), np.empty(6, dtype=np.int64)
-    for k in range(M.shape[0]):
-        for i in range(6):
-            acc = 0.0
-            for j in range(6):
-                acc += J_p[k, j, i] * (tau[k, j] / pitch)
-            acc = acc - G[k, i] - g[k, i]
-            if moving:
-                mb = 0.0
-                for j in range(6):
-                    mb += M_B[k, i, j] * A_B[k, j]
-                acc -= mb
-            rhs[i] = acc
-            for j in range(6):
-                LU[i, j] = M[k, i, j]
-        if not lu_factor6(LU, piv):
-            return False
-        lu_solve6(LU, piv, rhs, out[k])
-    return True

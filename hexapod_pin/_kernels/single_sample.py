@@ -1,7 +1,8 @@
 """One sample of the platform dynamics, compiled (:mod:`hexapod_pin.dynamics.single_call`): the checks, the
 workspace gate and the tree state in one call (:func:`single_sample_state`), and after Pinocchio's ``crba`` and
-``rnea`` the projections and the servo forces in another (:func:`single_sample_terms`, or the accelerations:
-:func:`single_sample_forward`), into one result row laid out by ``_kernels/layout.py``'s ``SD_*``."""
+``rnea`` the projections and the servo forces in another (:func:`single_sample_terms`), into one result row laid out
+by ``_kernels/layout.py``'s ``SD_*``. The forward dynamics' accelerations need no row:
+:func:`~hexapod_pin._kernels.projections.platform_forward`."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from .layout import (
     SD_g,
 )
 from .margins import margins_batch
-from .projections import platform_accelerations, platform_forces_batch, platform_terms
+from .projections import platform_forces_batch, platform_terms
 from .tree import _views, tree_state_poses
 
 
@@ -83,16 +84,3 @@ def single_sample_terms(ws, ci, M_t, h_t, g_t, gravity, A, A_B, pitch, out) -> N
     platform_forces_batch(M3, MB3, G2, g2, A.reshape((1, 6)), A_B.reshape((1, 6)), J3, F2, cond)
     for i in range(6):
         out[SD_MOMENTS + i] = pitch * F[i]
-
-
-@njit(cache=True, no_cfunc_wrapper=True)
-def single_sample_forward(ws, ci, M_t, h_t, g_t, gravity, tau, A_B, moving, pitch, terms, out) -> bool:
-    """:func:`~hexapod_pin.dynamics.platform.forward_dynamics` of one sample of the single-call buffer ``ws``:
-    :func:`single_sample_terms` into ``terms (SD_SIZE,)`` (its condition number for the singular-``J_p`` check), then
-    :func:`~hexapod_pin._kernels.projections.platform_accelerations` into ``out (1, 6)``; ``False`` if ``M`` is exactly
-    singular."""
-    single_sample_terms(ws, ci, M_t, h_t, g_t, gravity, np.zeros(6), A_B, pitch, terms)  # not _ZERO_6: read-only here
-    M, M_B = terms[SD_M : SD_M + 36].reshape((1, 6, 6)), terms[SD_M_B : SD_M_B + 36].reshape((1, 6, 6))
-    J = terms[SD_J_P : SD_J_P + 36].reshape((1, 6, 6))
-    G, g = terms[SD_G : SD_G + 6].reshape((1, 6)), terms[SD_g : SD_g + 6].reshape((1, 6))
-    return platform_accelerations(M, M_B, G, g, J, tau.reshape((1, 6)), pitch, A_B.reshape((1, 6)), moving, out)

@@ -31,9 +31,7 @@ import os
 import numpy as np
 import pinocchio as pin
 
-from .._kernels.layout import SD_COND, SD_G, SD_J_P, SD_SIZE
-from .._kernels.projections import platform_accelerations, platform_forces_batch, platform_terms_batch
-from .._kernels.single_sample import single_sample_forward
+from .._kernels.projections import platform_forces_batch, platform_forward, platform_forward_batch, platform_terms_batch
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
@@ -51,7 +49,7 @@ from .result import (
     _States,
     _zeros,
 )
-from .single_call import _fast_state, _result_1, _state_1, _tree_terms_1
+from .single_call import _fast_state, _result_1, _state_1
 
 #: Models built for designs passed directly (most recent last); a few, so that designs are not kept alive forever.
 _MODELS: list[HexapodModel] = []
@@ -254,27 +252,51 @@ def forward_dynamics(
     hm = as_model(model)
     ss = _fast_state(hm, pose, twist, servo_moments, base_pose, base_twist, base_acceleration, check_workspace)
     if ss is not None:  # one sample, every value checked (the moments and the base acceleration too)
-        M_t, h_t, g_t, gravity = _tree_terms_1(hm, ss)
-        sd, out = np.empty(SD_SIZE), np.empty((1, 6))
+        m, d = hm.model, hm.data
+        M_t, h_t = pin.crba(m, d, ss.q, hm.crba_convention), pin.rnea(m, d, ss.q, ss.v, ss.a)
         moving = base_acceleration is not None
         Ab = base_acceleration.reshape(6) if moving else _ZERO_6  # type: ignore[union-attr]
-        solved = single_sample_forward(ss.ws, hm.ci, M_t, h_t, g_t, gravity, servo_moments.reshape(6), Ab, moving,  # type: ignore[union-attr]
-                                       hm.design.pitch, sd, out)  # fmt: skip
-        if not 6.0 * sd[SD_COND] < PARALLEL_SINGULAR_COND:
-            _check_singular(sd[SD_COND:SD_SIZE], sd[SD_J_P:SD_G].reshape(1, 6, 6))
-        if solved:
+        out = np.empty((1, 6))
+        cond = platform_forward(ss.S_P, ss.S_B, M_t, h_t, ss.J_p, servo_moments.reshape(6), hm.design.pitch, Ab,  # type: ignore[union-attr]
+                                moving, hm.ci, out[0])  # fmt: skip
+        if not 6.0 * cond < PARALLEL_SINGULAR_COND:
+            _check_singular(np.array([cond]), ss.J_p[None])
+        if cond > 0.0:
             return out
     p = pose_batch(pose, "pose")
     n = p.shape[0]
     tau = pose_batch(servo_moments, "servo_moments", n)  # every input checked before the workspace
     Ab = base_acceleration_batch(hm, base_acceleration, n)
-    res = _result(hm, _state(hm, pose, twist, base_pose, base_twist, check_workspace, p), None, None)
-    out = np.empty((n, 6))
-    c = _contiguous
-    if platform_accelerations(res.M, res.M_B, res.G, res.g, res.J_p, c(tau), hm.design.pitch,
-                      _ZERO_1 if Ab is None else c(Ab), Ab is not None, out):  # fmt: skip
+    st = _state(hm, pose, twist, base_pose, base_twist, check_workspace, p)
+    out, cond = np.empty((n, 6)), np.empty(n)
+    if _forward_batch(hm, st, _contiguous(tau), None if Ab is None else _contiguous(Ab), out, cond):
+        _check_singular(cond, st.J_p)
         return out
-    rhs = np.einsum("nji,nj->ni", res.J_p, tau / hm.design.pitch) - res.G - res.g  # a singular M: numpy says so
+    res = _result(hm, st, None, None)  # an exactly singular M (after the singular-J_p check): numpy says so
+    rhs = np.einsum("nji,nj->ni", res.J_p, tau / hm.design.pitch) - res.G - res.g
     if Ab is not None:
         rhs = rhs - np.einsum("nij,nj->ni", res.M_B, Ab)
     return np.linalg.solve(res.M, rhs[..., None])[..., 0]
+
+
+def _forward_batch(
+    hm: HexapodModel, st: _States, tau: np.ndarray, Ab: np.ndarray | None, out: np.ndarray, cond: np.ndarray
+) -> bool:
+    """The forward dynamics of a batch of tree states into ``out (N, 6)`` and ``cond (N,)``
+    (:func:`~hexapod_pin._kernels.projections.platform_forward_batch`): ``rnea`` for the batch, then ``crba`` and
+    one compiled call per chunk of samples. ``False`` if an ``M`` is exactly singular."""
+    m, d, conv = hm.model, hm.data, hm.crba_convention
+    n = st.q.shape[0]
+    h_t = _rnea_batch(hm, st.q, st.v, st.c)
+    chunk = max(1, min(n, _CHUNK))
+    M_t = np.empty((chunk, hm.nv, hm.nv))
+    for k0 in range(0, n, chunk):
+        k1 = min(n, k0 + chunk)
+        for j in range(k1 - k0):
+            M_t[j] = pin.crba(m, d, st.q[k0 + j], conv)
+        s = slice(k0, k1)
+        if not platform_forward_batch(st.S_P[s], st.S_B[s], M_t[: k1 - k0], h_t[s], st.J_p[s], tau[s],
+                                      hm.design.pitch, _ZERO_1 if Ab is None else Ab[s], Ab is not None, hm.ci,
+                                      out[s], cond[s]):  # fmt: skip
+            return False
+    return True
