@@ -86,6 +86,23 @@ def platform_transpose_times(S_P, X, ci, symmetric, out) -> None:
 
 
 @njit(cache=True, no_cfunc_wrapper=True)
+def platform_mass(S_P, M_t, ci, M) -> None:
+    """The platform mass matrix ``M (6, 6) = S_P^T M_t S_P`` of one sample from the tree's ``M_t = crba(q)``
+    ``(nv, nv)``, over its nonzero pattern (:func:`mass_times`, :func:`platform_transpose_times`; ``ci``: the tree's
+    constants)."""
+    MS = np.empty((M_t.shape[0], 6))
+    mass_times(M_t, S_P, ci, 0, True, MS)
+    platform_transpose_times(S_P, MS, ci, True, M)
+
+
+@njit(cache=True, no_cfunc_wrapper=True)
+def platform_mass_batch(S_P, M_t, ci, M) -> None:
+    """:func:`platform_mass` over a batch: ``S_P (N, nv, 6)``, ``M_t (N, nv, nv)``, ``M (N, 6, 6)``."""
+    for k in range(S_P.shape[0]):
+        platform_mass(S_P[k], M_t[k], ci, M[k])
+
+
+@njit(cache=True, no_cfunc_wrapper=True)
 def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
     """``M = S_P^T M_t S_P``, ``M_B = S_P^T M_t S_B``, ``g``, ``G = S_P^T h_t - g`` for one sample.
 
@@ -96,10 +113,8 @@ def platform_terms(S_P, S_B, M_t, h_t, g_t, up, ci, M, M_B, G, g) -> None:
     ``g = S_P^T g_t`` with ``g_t = computeGeneralizedGravity(q)``. ``ci``: the tree's constants with the mass
     matrix's pattern (:func:`mass_times`); only ``S_P``'s rows of ``M_t S_P`` and ``M_t S_B`` are formed.
     """
-    nv = M_t.shape[0]
-    MS = np.empty((nv, 6))
-    mass_times(M_t, S_P, ci, 0, True, MS)
-    platform_transpose_times(S_P, MS, ci, True, M)
+    platform_mass(S_P, M_t, ci, M)
+    MS = np.empty((M_t.shape[0], 6))
     mass_times(M_t, S_B, ci, 1, True, MS)
     platform_transpose_times(S_P, MS, ci, False, M_B)
     if g_t.shape[0] == 0:
@@ -197,8 +212,7 @@ def platform_forward(S_P, S_B, M_t, h_t, J_p, tau, pitch, A_B, moving, ci, out) 
                 w += MS[i, c] * A_B[c]
             for r in range(6):
                 rhs[r] -= S_P[i, r] * w
-    mass_times(M_t, S_P, ci, 0, True, MS)
-    platform_transpose_times(S_P, MS, ci, True, M)
+    platform_mass(S_P, M_t, ci, M)
     for i in range(6):
         for j in range(6):
             LU[i, j] = M[i, j]

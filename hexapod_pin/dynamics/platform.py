@@ -31,7 +31,14 @@ import os
 import numpy as np
 import pinocchio as pin
 
-from .._kernels.projections import platform_forces_batch, platform_forward, platform_forward_batch, platform_terms_batch
+from .._kernels.projections import (
+    platform_forces_batch,
+    platform_forward,
+    platform_forward_batch,
+    platform_mass,
+    platform_mass_batch,
+    platform_terms_batch,
+)
 from ..design.hexapod import HexapodDesign
 from ..errors import InputError, InputTypeError
 from ..kinematics.singularity import PARALLEL_SINGULAR_COND
@@ -174,16 +181,21 @@ def mass_matrix(
     """The platform mass matrix ``M(q, z)``, ``(N, 6, 6)``."""
     hm = as_model(model)
     ss = _fast_state(hm, pose, _ZERO_6, None, base_pose, None, None, check_workspace)
-    m, d = hm.model, hm.data
+    m, d, conv = hm.model, hm.data, hm.crba_convention
     if ss is not None:
-        S_P = ss.S_P[None]
-        return np.swapaxes(S_P, -1, -2) @ pin.crba(m, d, ss.q, hm.crba_convention)[None] @ S_P
+        M = np.empty((1, 6, 6))
+        platform_mass(ss.S_P, pin.crba(m, d, ss.q, conv), hm.ci, M[0])
+        return M
     st = _state(hm, pose, _ZERO_6, base_pose, None, check_workspace)
-    if st.q.shape[0] == 1:
-        M_t = pin.crba(m, d, st.q[0], hm.crba_convention)[None]
-    else:
-        M_t = np.array([pin.crba(m, d, q, hm.crba_convention) for q in st.q]).reshape(-1, hm.nv, hm.nv)
-    return np.swapaxes(st.S_P, -1, -2) @ M_t @ st.S_P
+    n = st.q.shape[0]
+    M, chunk = np.empty((n, 6, 6)), max(1, min(n, _CHUNK))
+    M_t = np.empty((chunk, hm.nv, hm.nv))
+    for k0 in range(0, n, chunk):  # crba for a chunk of samples, then one compiled projection
+        k1 = min(n, k0 + chunk)
+        for j in range(k1 - k0):
+            M_t[j] = pin.crba(m, d, st.q[k0 + j], conv)
+        platform_mass_batch(st.S_P[k0:k1], M_t[: k1 - k0], hm.ci, M[k0:k1])
+    return M
 
 
 @accepts_states
