@@ -236,3 +236,34 @@ def test_compiled_margins_equal_the_report_inside_and_beyond_the_workspace(desig
         except WorkspaceError as err:
             got = str(err)
         assert got == expected
+
+
+@pytest.mark.parametrize("moving", [False, True], ids=["base at rest", "moving base"])
+def test_the_single_samples_gate_is_a_lower_bound_of_the_margin(moving):
+    """The single-sample dynamics' workspace gate (``_kernels/margins.py: tree_gate_margin``, from the tree state's
+    legs, ``J_p`` and rotations, with the closed-form clearance and condition bounds) is at most
+    :func:`workspace_margins`' smallest margin (to round-off, 1e-12), so that it never passes a pose the exact check
+    would refuse; and it decides like the exact margin wherever that is clear of the guard by 0.05 (the bounds are
+    that tight at these poses)."""
+    from hexapod_pin import HexapodDesign
+    from hexapod_pin._kernels.margins import FAST_MARGIN_GUARD, tree_gate_margin
+    from hexapod_pin._kernels.tree import tree_state_poses
+    from hexapod_pin.kinematics.inverse import design_constants
+    from hexapod_pin.model import HexapodModel
+
+    design = HexapodDesign.default()
+    hm = HexapodModel(design)
+    dc, ws = design_constants(design), hm.single_call_state.ws
+    rng = np.random.default_rng(21)
+    poses = design.home_pose + rng.uniform(-1, 1, (300, 6)) * [0.1, 0.1, 0.08, 0.5, 0.5, 0.5]
+    bases = rng.uniform(-1, 1, (300, 6)) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05] * moving
+    exact = workspace_margins(design, poses, bases if moving else None).margin
+    zero = np.zeros(6)
+    gate = np.empty(300)
+    for k in range(300):
+        tree_state_poses(poses[k], zero, zero, bases[k], zero, zero, hm.cf, hm.ci, ws)
+        gate[k] = tree_gate_margin(poses[k], bases[k], dc, ws, hm.ci)
+    assert np.all(gate <= exact + 1e-12)
+    clear = np.abs(exact - FAST_MARGIN_GUARD) > 0.05
+    assert np.array_equal(gate[clear] > FAST_MARGIN_GUARD, exact[clear] > FAST_MARGIN_GUARD)
+    assert (exact > FAST_MARGIN_GUARD).any() and (exact < 0).any()  # both sides are sampled

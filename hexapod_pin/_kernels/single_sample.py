@@ -20,36 +20,31 @@ from .layout import (
     SD_M,
     SD_M_B,
     SD_MOMENTS,
-    WM_MARGIN,
-    WM_SIZE,
     SD_g,
 )
-from .margins import margins_batch
+from .margins import tree_gate_margin
 from .projections import platform_forces_batch, platform_terms
-from .tree import _views, tree_state_poses
+from .tree import LEG_B, _views, tree_state_poses
 
 
 @njit(cache=True, no_cfunc_wrapper=True)
-def single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, has_base, check, dc, cf, ci, ws) -> float:
+def single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, check, dc, cf, ci, ws) -> float:
     """One sample's values checked (every one finite and within ``MAX_MAGNITUDE``, else ``-inf`` is returned at
-    once), its smallest workspace margin (``check``; :func:`~hexapod_pin._kernels.margins.margins_batch`, the values
-    of :func:`~hexapod_pin.kinematics.workspace.workspace_margins`) and its tree state with zero accelerations into
-    ``ws`` (:func:`~hexapod_pin._kernels.tree.tree_state_poses`). Returns the margin (``inf`` unchecked), NaN when a leg
-    has zero length."""
+    once), its tree state with zero accelerations into ``ws`` (:func:`~hexapod_pin._kernels.tree.tree_state_poses`)
+    and, with ``check``, the workspace gate's smallest margin from that state
+    (:func:`~hexapod_pin._kernels.margins.tree_gate_margin`). Returns the margin (``inf`` unchecked), NaN when a leg
+    has zero length. A base at rest is given as zeros."""
     if _bad6(pose) or _bad6(twist) or _bad6(acc) or _bad6(base_pose) or _bad6(base_twist) or _bad6(base_acc):
         return -np.inf
-    margin = np.inf
-    if check:
-        f, ints = np.empty((1, WM_SIZE)), np.empty((1, 8), dtype=np.int64)
-        z = base_pose.reshape((1, 6)) if has_base else np.empty((0, 6))
-        margin = np.nan if margins_batch(pose.reshape((1, 6)), z, dc, f, ints, check) else f[0, WM_MARGIN]
     zero = np.zeros(6)
     tree_state_poses(pose, twist, zero, base_pose, base_twist, zero, cf, ci, ws)
+    if check:
+        return tree_gate_margin(pose, base_pose, dc, ws, ci)
     _, _, _, _, _, _, _, legs = _views(ws, ci[CI_NQ], ci[CI_NV])
     for i in range(6):
-        if not legs[i, 0] > 0.0:
-            margin = np.nan
-    return margin
+        if not legs[i, LEG_B] > 0.0:
+            return np.nan
+    return np.inf
 
 
 @njit(cache=True, no_cfunc_wrapper=True)

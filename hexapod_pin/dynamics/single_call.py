@@ -41,8 +41,8 @@ def _state_1(
     ss = hm.single_call_state
     c = _contiguous
     zz = _ZERO_1 if z is None else z
-    m = single_sample_state(c(p[0]), c(V[0]), _ZERO_6, c(zz[0]), c(Vb[0]), _ZERO_6, z is not None,
-                            bool(check_workspace), design_constants(hm.design), hm.cf, hm.ci, ss.ws)  # fmt: skip
+    m = single_sample_state(c(p[0]), c(V[0]), _ZERO_6, c(zz[0]), c(Vb[0]), _ZERO_6, bool(check_workspace),
+                            design_constants(hm.design), hm.cf, hm.ci, ss.ws)  # fmt: skip
     if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # near or beyond a limit, or a leg of zero length
         if check_workspace:
             check_pose(hm.design, p, z)  # decides and names the limit (as require_in_workspace)
@@ -82,7 +82,7 @@ def _fast_state(
     if not hm.moving_base and not (base_pose is z6 and base_twist is z6 and base_acc is z6):
         return None
     ss = hm.single_call_state
-    m = single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, moving, bool(check_workspace),
+    m = single_sample_state(pose, twist, acc, base_pose, base_twist, base_acc, bool(check_workspace),
                             design_constants(hm.design), hm.cf, hm.ci, ss.ws)  # fmt: skip
     if not m > FAST_MARGIN_GUARD - LIMIT_TOLERANCE:  # a bad value, near or beyond a limit, or a zero-length leg
         if m == -np.inf:

@@ -27,6 +27,7 @@ Two paths compute it:
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass
 
@@ -110,7 +111,7 @@ def _clearances(pose, base_pose, anchors, base_anchors, radius, exclusion, plate
     for n in range(pose.shape[0]):
         joint_centres(pose[n], base_pose[n], anchors, base_anchors, R, R_B, u, o)
         leg_clearances_kernel(u, o, R_B, base_pose[n, :3], R, pose[n, :3], radius, exclusion, plates, c[n], k[n],
-                              a, bb, w)  # fmt: skip
+                              a, bb, w, -math.inf)  # fmt: skip
 
 
 __all__ = ["PARTNERS", "LegClearance", "interference_constants", "leg_clearances"]
