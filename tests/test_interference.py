@@ -9,7 +9,7 @@ import pytest
 from scipy.optimize import lsq_linear, minimize_scalar
 
 from hexapod_pin import DesignError, InputError, WorkspaceError, check_pose, workspace_margins
-from hexapod_pin._kernels.interference import line_distance, segment_distance, segment_plate_distance
+from hexapod_pin._kernels.interference import segment_distance, segment_plate_distance
 from hexapod_pin.description.urdf import plate_cylinders
 from hexapod_pin.kinematics.interference import leg_clearances
 from hexapod_pin.kinematics.inverse import inverse_kinematics
@@ -64,64 +64,6 @@ def test_segment_distance_against_scipy_random_segments():
         p1, q1, p2, q2 = rng.uniform(-1, 1, (4, 3))
         worst = max(worst, abs(segment_distance(p1, q1, p2, q2) - _scipy_segment_distance(p1, q1, p2, q2)))
     assert worst < SCIPY_TOL
-
-
-def test_the_line_distance_bounds_the_segment_distance():
-    """``line_distance`` is a lower bound of ``segment_distance`` (equal when the lines' closest points lie on both
-    segments), 0 for parallel segments (no bound)."""
-    rng = np.random.default_rng(8)
-    tight = 0
-    for _ in range(2000):
-        p1, q1, p2, q2 = rng.uniform(-1, 1, (4, 3))
-        line, seg = line_distance(p1, q1, p2, q2), segment_distance(p1, q1, p2, q2)
-        assert 0.0 <= line <= seg + 1e-15
-        tight += seg - line <= 1e-12
-    assert tight > 50  # crossing configurations, where the bound is the distance
-    p, q = np.zeros(3), np.array([0.0, 0.0, 1.0])
-    assert line_distance(p, q, p + [0.3, 0.0, 0.0], q + [0.3, 0.0, 0.0]) == 0.0
-
-
-def test_the_gate_floor_gives_lower_bounds_exact_below_it(design):
-    """``leg_clearances_kernel`` with a ``floor``: every clearance is at most the exact one and equal to it where
-    the exact one is at or below the floor, so that the gate's smallest margin is a lower bound that decides the same
-    way; at random poses around home with a moving base, for the reference and a tight-clearance design."""
-    from hexapod_pin._kernels.interference import joint_centres, leg_clearances_kernel
-    from hexapod_pin._kernels.layout import (
-        DC_BASE_ANCHORS,
-        DC_EXCLUSION,
-        DC_PLATES,
-        DC_PLATFORM_ANCHORS,
-        DC_RADIUS,
-        DC_U_JOINT_ROTATIONS,
-    )
-    from hexapod_pin.kinematics.inverse import design_constants
-
-    rng = np.random.default_rng(11)
-    for d in (design, design.replace(**PERMISSIVE)):
-        dc = design_constants(d).copy()
-        anchors = dc[DC_PLATFORM_ANCHORS:DC_BASE_ANCHORS].reshape(6, 3).copy()
-        base_anchors = dc[DC_BASE_ANCHORS:DC_U_JOINT_ROTATIONS].reshape(6, 3).copy()
-        plates = dc[DC_PLATES : DC_PLATES + 6].reshape(2, 3).copy()
-        radius, exclusion = dc[DC_RADIUS], dc[DC_EXCLUSION]
-        bounded = 0
-        for _ in range(200):
-            pose = d.home_pose + rng.uniform(-1, 1, 6) * [0.1, 0.1, 0.08, 0.8, 0.8, 0.6]
-            base = rng.uniform(-1, 1, 6) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05]
-            R, R_B, u, o = np.empty((3, 3)), np.empty((3, 3)), np.empty((6, 3)), np.empty((6, 3))
-            joint_centres(pose, base, anchors, base_anchors, R, R_B, u, o)
-            out = {}
-            for floor in (-math.inf, d.min_leg_clearance, 0.05):
-                c, k = np.empty(6), np.empty(6, dtype=np.int64)
-                leg_clearances_kernel(u, o, R_B, base[:3], R, pose[:3], radius, exclusion, plates, c, k,
-                                      np.empty(3), np.empty(3), np.empty(3), floor)  # fmt: skip
-                out[floor] = c
-            exact = out[-math.inf]
-            for floor in (d.min_leg_clearance, 0.05):
-                below = exact <= floor
-                assert np.array_equal(out[floor][below], exact[below])
-                assert np.all(out[floor][~below] > floor) and np.all(out[floor][~below] <= exact[~below] + 1e-15)
-                bounded += int(np.sum(out[floor] < exact))
-        assert bounded > 0  # the bounds decided somewhere
 
 
 @pytest.mark.parametrize(

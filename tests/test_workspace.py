@@ -241,7 +241,7 @@ def test_compiled_margins_equal_the_report_inside_and_beyond_the_workspace(desig
 @pytest.mark.parametrize("moving", [False, True], ids=["base at rest", "moving base"])
 def test_the_single_samples_gate_is_a_lower_bound_of_the_margin(moving):
     """The single-sample dynamics' workspace gate (``_kernels/margins.py: tree_gate_margin``, from the tree state's
-    legs, ``J_p`` and rotations, with the closed-form clearance and condition bounds) is at most
+    legs, ``J_p`` and rotations, with the condition number's bound) is at most
     :func:`workspace_margins`' smallest margin (to round-off, 1e-12), so that it never passes a pose the exact check
     would refuse; and it decides like the exact margin wherever that is clear of the guard by 0.05 (the bounds are
     that tight at these poses)."""

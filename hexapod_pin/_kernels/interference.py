@@ -19,8 +19,6 @@ import math
 
 from numba import njit
 
-from .rotations import rotation_from_cardan
-
 #: Golden-section iterations: the bracket shrinks to 0.618**60 ~ 3e-13 of the segment (sub-picometre for legs).
 GOLDEN_ITERATIONS = 60
 #: The two lines count as parallel when ``1 - cos^2`` of their angle is below this; the edges decide then.
@@ -81,12 +79,13 @@ def _disc_sdf(x, y, h, R, H) -> float:
 
 
 @njit(cache=True, no_cfunc_wrapper=True)
-def _plate_lower_bound(a, b, R, H):
-    """The closed-form minima along the segment ``[a, b]`` (in the disc's frame, as :func:`segment_plate_distance`)
-    of ``|h|`` and of the radius, at the parameters ``th`` and ``tr`` in [0, 1], and the lower bound on the signed
-    distance to the disc they give: ``(th, tr, lower)``."""
+def segment_plate_distance(a, b, R, H) -> float:
+    """Smallest signed distance [m] from the segment ``[a, b]`` (each ``(3,)``, in the disc's frame: ``z`` along
+    its axis from its mid-plane) to the solid disc of radius ``R`` and half-thickness ``H``; negative when the
+    segment enters the disc (then minus the largest depth of the segment inside it)."""
     ax, ay, ah = a[0], a[1], a[2]
     dx, dy, dh = b[0] - ax, b[1] - ay, b[2] - ah
+    # the closed-form minima of |h| and of the radius along the segment, and the lower bound they give
     if (ah <= 0.0 <= ah + dh or ah + dh <= 0.0 <= ah) and dh != 0.0:
         th = -ah / dh
     else:
@@ -95,31 +94,7 @@ def _plate_lower_bound(a, b, R, H):
     tr = 0.0
     if dd > 0.0:
         tr = min(max(-(ax * dx + ay * dy) / dd, 0.0), 1.0)
-    return th, tr, max(math.hypot(ax + tr * dx, ay + tr * dy) - R, abs(ah + th * dh) - H)
-
-
-@njit(cache=True, no_cfunc_wrapper=True)
-def line_distance(p1, q1, p2, q2) -> float:
-    """The distance [m] between the lines through ``[p1, q1]`` and ``[p2, q2]`` (each ``(3,)``): a lower bound on
-    the segments' :func:`segment_distance`; 0 for (nearly) parallel or degenerate segments (no bound)."""
-    d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
-    d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
-    nx, ny, nz = d1y * d2z - d1z * d2y, d1z * d2x - d1x * d2z, d1x * d2y - d1y * d2x
-    nn = nx * nx + ny * ny + nz * nz
-    scale = (d1x * d1x + d1y * d1y + d1z * d1z) * (d2x * d2x + d2y * d2y + d2z * d2z)
-    if not nn > PARALLEL_TOL * scale:
-        return 0.0
-    return abs((p2[0] - p1[0]) * nx + (p2[1] - p1[1]) * ny + (p2[2] - p1[2]) * nz) / math.sqrt(nn)
-
-
-@njit(cache=True, no_cfunc_wrapper=True)
-def segment_plate_distance(a, b, R, H) -> float:
-    """Smallest signed distance [m] from the segment ``[a, b]`` (each ``(3,)``, in the disc's frame: ``z`` along
-    its axis from its mid-plane) to the solid disc of radius ``R`` and half-thickness ``H``; negative when the
-    segment enters the disc (then minus the largest depth of the segment inside it)."""
-    ax, ay, ah = a[0], a[1], a[2]
-    dx, dy, dh = b[0] - ax, b[1] - ay, b[2] - ah
-    th, tr, lower = _plate_lower_bound(a, b, R, H)
+    lower = max(math.hypot(ax + tr * dx, ay + tr * dy) - R, abs(ah + th * dh) - H)
     best = min(
         _disc_sdf(ax + th * dx, ay + th * dy, ah + th * dh, R, H),
         _disc_sdf(ax + tr * dx, ay + tr * dy, ah + tr * dh, R, H),
@@ -156,7 +131,7 @@ def _to_plate(p, R, t, zc, out) -> None:
 
 
 @njit(cache=True, no_cfunc_wrapper=True)
-def leg_clearances_kernel(u, o, R_B, t_B, R_M, t_M, radius, exclusion, plates, c, k, a, bb, w, floor) -> None:
+def leg_clearances_kernel(u, o, R_B, t_B, R_M, t_M, radius, exclusion, plates, c, k, a, bb, w) -> None:
     """The clearance ``c (6,)`` [m] of each leg of one pose and the partner ``k (6,)`` that sets it (a leg 0..5,
     :data:`BASE_PLATE` or :data:`PLATFORM_PLATE`).
 
@@ -169,18 +144,13 @@ def leg_clearances_kernel(u, o, R_B, t_B, R_M, t_M, radius, exclusion, plates, c
         plates: ``(2, 3)``: radius, lower and upper face ``z`` of the base plate in {B} and of the platform plate
             in {M} [m].
         a, bb, w: scratch ``(3,)`` arrays.
-        floor: the workspace gate's (``-inf`` for the exact values): a distance whose closed-form lower bound
-            (:func:`line_distance` for two legs, the plate's for a plate) is above ``floor`` is that bound instead
-            of its exact value; every clearance is then a lower bound, exact where it is at or below ``floor``.
     """
     for i in range(6):
         c[i] = math.inf
         k[i] = -1
     for i in range(6):
         for j in range(i + 1, 6):
-            d = line_distance(u[i], o[i], u[j], o[j]) - 2.0 * radius if floor > -math.inf else -math.inf
-            if not d > floor:
-                d = segment_distance(u[i], o[i], u[j], o[j]) - 2.0 * radius
+            d = segment_distance(u[i], o[i], u[j], o[j]) - 2.0 * radius
             if d < c[i]:
                 c[i], k[i] = d, j
             if d < c[j]:
@@ -203,23 +173,13 @@ def leg_clearances_kernel(u, o, R_B, t_B, R_M, t_M, radius, exclusion, plates, c
                     w[r] = o[i, r] - f * (o[i, r] - u[i, r])
                 _to_plate(u[i], R, t, zc, a)
                 _to_plate(w, R, t, zc, bb)
-            d = _plate_lower_bound(a, bb, Rp, H)[2] - radius if floor > -math.inf else -math.inf
-            if not d > floor:
-                d = segment_plate_distance(a, bb, Rp, H) - radius
+            d = segment_plate_distance(a, bb, Rp, H) - radius
             if d < c[i]:
                 c[i], k[i] = d, BASE_PLATE + p
 
 
 @njit(cache=True, no_cfunc_wrapper=True)
-def joint_centres(pose, base_pose, anchors, base_anchors, R, R_B, u, o) -> None:
-    """The rotations ``R`` (platform), ``R_B`` (base) and the joint centres ``u, o (6, 3)`` in {I} of one pose."""
-    rotation_from_cardan(pose[3:], R)
-    rotation_from_cardan(base_pose[3:], R_B)
-    joint_centres_rotated(pose, base_pose, anchors, base_anchors, R, R_B, u, o)
-
-
-@njit(cache=True, no_cfunc_wrapper=True)
-def joint_centres_rotated(t, t_B, anchors, base_anchors, R, R_B, u, o) -> None:
+def joint_centres(t, t_B, anchors, base_anchors, R, R_B, u, o) -> None:
     """The joint centres ``u, o (6, 3)`` in {I} from the positions ``t, t_B`` (their first three entries: a pose
     does) and the rotations ``R, R_B`` of the platform and the base: ``o_i = t + R a_i``, ``u_i = t_B + R_B b_i``."""
     for i in range(6):

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .interference import joint_centres, joint_centres_rotated, leg_clearances_kernel
+from .interference import joint_centres, leg_clearances_kernel
 from .inverse import leg_values
 from .layout import (
     CI_NQ,
@@ -59,10 +59,9 @@ def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
 
     ``gate``: only the smallest margin's comparison with :data:`FAST_MARGIN_GUARD` is wanted (the hot paths' check):
     the condition margin is then that of :func:`condition_bound6` (a lower bound on the exact one) unless that
-    bound is not past the guard, when the exact value is computed, and a clearance whose closed-form lower bound is
-    past the guard is that bound (``leg_clearances_kernel``'s ``floor``); the other values are unchanged."""
+    bound is not past the guard, when the exact value is computed; the other values are unchanged."""
     has_base = base_pose.shape[0] > 0
-    R, R_B, Rc, Rc_B = np.empty((3, 3)), np.eye(3), np.empty((3, 3)), np.empty((3, 3))
+    R, R_B = np.empty((3, 3)), np.eye(3)
     r, rho, u, o, bvec, e = (
         np.empty((6, 3)),
         np.empty((6, 3)),
@@ -80,7 +79,6 @@ def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
     base_anchors = dc[DC_BASE_ANCHORS:DC_U_JOINT_ROTATIONS].reshape((6, 3))
     plates = dc[DC_PLATES : DC_PLATES + 6].reshape((2, 3))
     inv_L, c_max, radius, exclusion = dc[DC_INV_L], dc[DC_C_MAX], dc[DC_RADIUS], dc[DC_EXCLUSION]
-    floor = _gate_floor(dc) if gate else -math.inf
     zero = False
     for k in range(pose.shape[0]):
         bp = base_pose[k] if has_base else zero_base
@@ -89,10 +87,10 @@ def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
         if leg_values(pose[k], bp, has_base, dc, R, R_B, r, rho, u, o, bvec, b, e, th, sph):
             zero = True
             continue
-        joint_centres(pose[k], bp, anchors, base_anchors, Rc, Rc_B, uc, oc)
+        joint_centres(pose[k], bp, anchors, base_anchors, R, R_B, uc, oc)
         clear = row[WM_CLEAR : WM_CLEAR + 6]
-        leg_clearances_kernel(uc, oc, Rc_B, bp[:3], Rc, pose[k, :3], radius, exclusion, plates, clear, partner,
-                              s1, s2, s3, floor)  # fmt: skip
+        leg_clearances_kernel(uc, oc, R_B, bp[:3], R, pose[k, :3], radius, exclusion, plates, clear, partner,
+                              s1, s2, s3)  # fmt: skip
         for i in range(6):
             e0, e1, e2 = e[i, 0], e[i, 1], e[i, 2]
             J[i, 0], J[i, 1], J[i, 2] = e0, e1, e2
@@ -121,14 +119,7 @@ def margins_batch(pose, base_pose, dc, f, ints, gate) -> bool:
     return zero
 
 
-@njit(cache=True, no_cfunc_wrapper=True)
-def _gate_floor(dc) -> float:
-    """The clearance [m] whose normalised margin is :data:`FAST_MARGIN_GUARD`: the gate's ``floor`` of
-    :func:`~hexapod_pin._kernels.interference.leg_clearances_kernel` (a closed-form lower bound above it decides)."""
-    return dc[DC_CLEAR_MIN] + FAST_MARGIN_GUARD * dc[DC_HALF_DIAMETER]
-
-
-@njit(cache=True, no_cfunc_wrapper=True)
+@njit(cache=True, no_cfunc_wrapper=True, inline="always")
 def _condition(J, W, c_max, gate) -> float:
     """The scaled ``J``'s condition number for the margins: with ``gate``, :func:`condition_bound6` (an upper bound)
     when its margin is past :data:`FAST_MARGIN_GUARD`, else (and without ``gate``) the exact
@@ -139,7 +130,7 @@ def _condition(J, W, c_max, gate) -> float:
     return cond
 
 
-@njit(cache=True, no_cfunc_wrapper=True)
+@njit(cache=True, no_cfunc_wrapper=True, inline="always")
 def _leg_margins(b, th1, th2, sph, clear, dc):
     """One leg's margins from its length ``b`` [m], U-joint angles ``th1, th2``, cone angle ``sph`` [rad] and
     clearance ``clear`` [m]: the stroke, U-joint and spherical-joint margins and the normalised stroke, U-joint,
@@ -171,10 +162,9 @@ def tree_gate_margin(pose, base_pose, dc, ws, ci) -> float:
     s1, s2, s3 = np.empty(3), np.empty(3), np.empty(3)
     anchors = dc[DC_PLATFORM_ANCHORS:DC_BASE_ANCHORS].reshape((6, 3))
     base_anchors = dc[DC_BASE_ANCHORS:DC_U_JOINT_ROTATIONS].reshape((6, 3))
-    joint_centres_rotated(pose, base_pose, anchors, base_anchors, R, R_B, u, o)
+    joint_centres(pose, base_pose, anchors, base_anchors, R, R_B, u, o)
     leg_clearances_kernel(u, o, R_B, base_pose[:3], R, pose[:3], dc[DC_RADIUS], dc[DC_EXCLUSION],
-                          dc[DC_PLATES : DC_PLATES + 6].reshape((2, 3)), clear, partner, s1, s2, s3,
-                          _gate_floor(dc))  # fmt: skip
+                          dc[DC_PLATES : DC_PLATES + 6].reshape((2, 3)), clear, partner, s1, s2, s3)  # fmt: skip
     inv_L, c_max = dc[DC_INV_L], dc[DC_C_MAX]
     for i in range(6):
         for j in range(3):

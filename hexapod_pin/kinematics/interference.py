@@ -27,7 +27,6 @@ Two paths compute it:
 
 from __future__ import annotations
 
-import math
 import weakref
 from dataclasses import dataclass
 
@@ -36,6 +35,7 @@ from numba import njit
 
 from .._checks import broadcast_batch, check_pose_array, require_design
 from .._kernels.interference import joint_centres, leg_clearances_kernel
+from .._kernels.rotations import rotation_from_cardan
 from ..description.urdf import plate_cylinders
 from ..design.hexapod import HexapodDesign
 
@@ -109,9 +109,11 @@ def _clearances(pose, base_pose, anchors, base_anchors, radius, exclusion, plate
     u, o = np.empty((6, 3)), np.empty((6, 3))
     a, bb, w = np.empty(3), np.empty(3), np.empty(3)
     for n in range(pose.shape[0]):
+        rotation_from_cardan(pose[n, 3:], R)
+        rotation_from_cardan(base_pose[n, 3:], R_B)
         joint_centres(pose[n], base_pose[n], anchors, base_anchors, R, R_B, u, o)
         leg_clearances_kernel(u, o, R_B, base_pose[n, :3], R, pose[n, :3], radius, exclusion, plates, c[n], k[n],
-                              a, bb, w, -math.inf)  # fmt: skip
+                              a, bb, w)  # fmt: skip
 
 
 __all__ = ["PARTNERS", "LegClearance", "interference_constants", "leg_clearances"]
