@@ -56,6 +56,30 @@ def test_read_only_home_pose_and_shapes() -> None:
         hp.check_pose(DESIGN, home + np.array([0, 0, 0, np.nan, 0, 0]))
 
 
+def test_the_one_pose_path_refuses_values_beyond_the_magnitude_limit() -> None:
+    """A pose whose angle is beyond ``MAX_MAGNITUDE`` (1e150) but whose rotation (a finite angle's sine and cosine)
+    puts it inside the workspace gets the full path's ``InputError``, not a report: the one-pose path screens the
+    values as the full path does (the raw margins kernel, which does not, finds these poses inside)."""
+    from hexapod_pin._kernels.layout import WM_MARGIN, WM_SIZE
+    from hexapod_pin._kernels.margins import margins_batch
+    from hexapod_pin.kinematics.inverse import design_constants
+
+    inside = []
+    for k in range(400):
+        pose = DESIGN.home_pose.copy()
+        pose[5] = 3.0e200 * (1.0 + 1e-3 * k)
+        f, i = np.empty((1, WM_SIZE)), np.empty((1, 8), dtype=np.int64)
+        margins_batch(pose[None].copy(), np.zeros((0, 6)), design_constants(DESIGN), f, i, False)
+        if f[0, WM_MARGIN] > 0.0:
+            inside.append(pose)
+    assert len(inside) >= 5
+    for pose in inside:
+        with pytest.raises(hp.InputError, match="pose"):
+            hp.check_pose(DESIGN, pose)
+        with pytest.raises(hp.InputError, match="base_pose"):
+            hp.check_pose(DESIGN, DESIGN.home_pose, pose - DESIGN.home_pose)
+
+
 def test_the_report_behaves_as_its_dataclass() -> None:
     """``asdict``, ``replace``, ``repr``, ``copy``, ``deepcopy`` and ``pickle`` of a one-pose report: the plain
     dataclass's behaviour and values (a copy or a pickle is a :class:`WorkspaceReport` itself); the fields are
@@ -73,8 +97,23 @@ def test_the_report_behaves_as_its_dataclass() -> None:
     assert float(moved.margin) == 0.5 and np.array_equal(moved.b, rep.b)
     with pytest.raises(dataclasses.FrozenInstanceError):
         rep.margin = np.array(0.0)  # type: ignore[misc]
+    for name in ("anything", "_row"):  # frozen for every name, as the dataclass
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(rep, name, 1)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            delattr(rep, name)
     with pytest.raises(AttributeError, match="'WorkspaceReport' object has no attribute 'nope'"):
         rep.nope  # noqa: B018
+    fresh = hp.check_pose(DESIGN, DESIGN.home_pose + NUDGE)
+    assert set(values) <= set(dir(fresh))  # before any field is read
+    plain = hp.WorkspaceReport(**_fields(fresh))
+    assert fresh == plain and plain == fresh  # by the fields (the same arrays), as the dataclass
+    assert rep == copy.copy(rep) and copy.copy(rep) == rep  # the same arrays, as the dataclass's copies
+    with pytest.raises(TypeError):
+        hash(rep)
+    empty = object.__new__(type(rep))  # no row: no field, an AttributeError (hasattr and getattr work)
+    assert not hasattr(empty, "b") and getattr(empty, "margin", None) is None
+    assert pickle.dumps(rep).count(b"_row_results") == 0  # a pickle names the public dataclass only
 
 
 def test_the_single_sample_dynamics_result() -> None:
@@ -102,18 +141,19 @@ def test_the_single_sample_dynamics_result() -> None:
     assert repr(one).startswith("DynamicsResult(F=array(")
 
 
-@pytest.mark.parametrize("spindle", ["helical", "mimic"])
-@pytest.mark.parametrize("n", [3, 20], ids=["loop", "parallel rnea"])
-def test_forward_dynamics_single_equals_batch_bit_for_bit(spindle, n) -> None:
+@pytest.mark.parametrize(("spindle", "moving_base"), [("helical", True), ("mimic", True), ("helical", False)])
+@pytest.mark.parametrize("n", [3, 20, 300], ids=["loop", "parallel rnea", "two chunks"])
+def test_forward_dynamics_single_equals_batch_bit_for_bit(spindle, moving_base, n) -> None:
     """The forward dynamics of one sample is the batch's formula (``platform_forward``) on the same tree terms: a
-    batch (below and above the parallel ``rnea``'s size) equals its samples one by one, bit for bit, with and
-    without base motion; and it inverts the inverse dynamics."""
-    hm = hp.HexapodModel(DESIGN, spindle=spindle)
+    batch (below and above the parallel ``rnea``'s size, and over two of the batch's chunks of 256) equals its
+    samples one by one, bit for bit, with and without base motion, on a fixed base too (whose gravity now comes
+    from ``rnea`` alone); and it inverts the inverse dynamics."""
+    hm = hp.HexapodModel(DESIGN, spindle=spindle, moving_base=moving_base)
     rng = np.random.default_rng(5)
     P = DESIGN.home_pose + rng.uniform(-1, 1, (n, 6)) * [0.01, 0.01, 0.01, 0.03, 0.03, 0.03]
     V, T = rng.uniform(-0.1, 0.1, (n, 6)), rng.uniform(-1, 1, (n, 6))
     moving = (rng.uniform(-1, 1, (n, 6)) * 0.003, 0.5 * V, rng.uniform(-1, 1, (n, 6)))
-    for base in ((), moving):
+    for base in ((), moving) if moving_base else ((),):
         batch = hp.forward_dynamics(hm, P, V, T, *base)
         single = np.concatenate([hp.forward_dynamics(hm, P[k], V[k], T[k], *(x[k] for x in base)) for k in range(n)])
         assert np.array_equal(batch, single)

@@ -238,32 +238,55 @@ def test_compiled_margins_equal_the_report_inside_and_beyond_the_workspace(desig
         assert got == expected
 
 
+#: Designs and pose spreads where each limit binds somewhere (the reference's stroke and spherical joints, a tight
+#: U-joint, a tight condition number, and wide joint limits at large tilts for the legs' clearance).
+_GATE_CASES = {
+    "reference": ({}, [0.1, 0.1, 0.08, 0.5, 0.5, 0.5]),
+    "tight U-joint": ({"u_joint_limit": 0.25}, [0.1, 0.1, 0.08, 0.5, 0.5, 0.5]),
+    "tight condition": ({"max_condition_number": 3.2}, [0.1, 0.1, 0.08, 0.5, 0.5, 0.5]),
+    "wide joints": (
+        {"u_joint_limit": 1.5, "spherical_joint_limit": 1.5, "max_condition_number": 1e6, "min_leg_clearance": 0.0},
+        [0.1, 0.1, 0.08, 0.8, 0.8, 0.6],
+    ),
+}
+
+
 @pytest.mark.parametrize("moving", [False, True], ids=["base at rest", "moving base"])
 def test_the_single_samples_gate_is_a_lower_bound_of_the_margin(moving):
-    """The single-sample dynamics' workspace gate (``_kernels/margins.py: tree_gate_margin``, from the tree state's
-    legs, ``J_p`` and rotations, with the condition number's bound) is at most
-    :func:`workspace_margins`' smallest margin (to round-off, 1e-12), so that it never passes a pose the exact check
-    would refuse; and it decides like the exact margin wherever that is clear of the guard by 0.05 (the bounds are
-    that tight at these poses)."""
-    from hexapod_pin import HexapodDesign
-    from hexapod_pin._kernels.margins import FAST_MARGIN_GUARD, tree_gate_margin
-    from hexapod_pin._kernels.tree import tree_state_poses
+    """The single-sample dynamics' workspace gate (``single_sample_state`` with its check, through
+    ``_kernels/margins.py: tree_gate_margin``: the tree state's legs, ``J_p`` and rotations, and the condition
+    number's bound) against :func:`workspace_margins` on designs where each of the five limits binds: never above the
+    exact margin (to round-off, 1e-12), so that it never passes a pose the exact check refuses; and equal (to 1e-9)
+    to an oracle: the other limits' exact margins and the condition number's Frobenius bound of the scaled
+    ``platform_jacobian`` (the exact number where that bound is not past the guard)."""
+    from hexapod_pin import HexapodDesign, platform_jacobian
+    from hexapod_pin._kernels.margins import FAST_MARGIN_GUARD
+    from hexapod_pin._kernels.single_sample import single_sample_state
     from hexapod_pin.kinematics.inverse import design_constants
     from hexapod_pin.model import HexapodModel
 
-    design = HexapodDesign.default()
-    hm = HexapodModel(design)
-    dc, ws = design_constants(design), hm.single_call_state.ws
     rng = np.random.default_rng(21)
-    poses = design.home_pose + rng.uniform(-1, 1, (300, 6)) * [0.1, 0.1, 0.08, 0.5, 0.5, 0.5]
-    bases = rng.uniform(-1, 1, (300, 6)) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05] * moving
-    exact = workspace_margins(design, poses, bases if moving else None).margin
-    zero = np.zeros(6)
-    gate = np.empty(300)
-    for k in range(300):
-        tree_state_poses(poses[k], zero, zero, bases[k], zero, zero, hm.cf, hm.ci, ws)
-        gate[k] = tree_gate_margin(poses[k], bases[k], dc, ws, hm.ci)
-    assert np.all(gate <= exact + 1e-12)
-    clear = np.abs(exact - FAST_MARGIN_GUARD) > 0.05
-    assert np.array_equal(gate[clear] > FAST_MARGIN_GUARD, exact[clear] > FAST_MARGIN_GUARD)
-    assert (exact > FAST_MARGIN_GUARD).any() and (exact < 0).any()  # both sides are sampled
+    zero, seen = np.zeros(6), set()
+    for change, spread in _GATE_CASES.values():
+        design = HexapodDesign.default().replace(**change)
+        hm = HexapodModel(design)
+        dc, ws = design_constants(design), hm.single_call_state.ws
+        poses = design.home_pose + rng.uniform(-1, 1, (200, 6)) * spread
+        bases = rng.uniform(-1, 1, (200, 6)) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05] * moving
+        rep = workspace_margins(design, poses, bases if moving else None)
+        seen |= {LIMITS[k] for k in rep.limiting}
+        gate = np.array([single_sample_state(p, zero, zero, z, zero, zero, True, dc, hm.cf, hm.ci, ws)
+                         for p, z in zip(poses, bases, strict=True)])  # fmt: skip
+        assert np.all(gate <= rep.margin + 1e-12)
+        # the oracle: the exact margins of the other limits, and the condition number's Frobenius bound
+        # ||J|| ||J^-1|| of the scaled J_p from platform_jacobian (the exact number where that is not past the guard)
+        others = np.delete(rep.normalized, LIMITS.index("condition"), axis=-2).min(axis=(-2, -1))
+        J = platform_jacobian(design, poses, bases if moving else None)
+        J = J * np.array([1.0, 1.0, 1.0, *(3 * [1.0 / design.characteristic_length])])
+        bound = np.linalg.norm(J, axis=(-2, -1)) * np.linalg.norm(np.linalg.inv(J), axis=(-2, -1))
+        c_max = design.max_condition_number
+        by_bound = (c_max - bound) / (c_max - 1.0)
+        exact_cond = (c_max - rep.condition_number) / (c_max - 1.0)
+        expected = np.minimum(others, np.where(by_bound > FAST_MARGIN_GUARD, by_bound, exact_cond))
+        assert np.max(np.abs(gate - expected)) <= 1e-9
+    assert seen == set(LIMITS)

@@ -74,8 +74,9 @@ def _check_singular(cond_1: np.ndarray, J_p: np.ndarray) -> None:
     """Refuse a batch whose ``J_p`` ``(N, 6, 6)`` is (near-)singular, naming the first sample: 2-norm condition
     number at or above :data:`~hexapod_pin.kinematics.singularity.PARALLEL_SINGULAR_COND`.
 
-    ``cond_1 (N,)`` is the 1-norm condition number of ``J_p^T`` from the forces' LU
-    (:func:`~hexapod_pin._kernels.projections.platform_forces_batch`). Since ``cond_2 <= 6 cond_1`` for 6 x 6 matrices,
+    ``cond_1 (N,)`` is the 1-norm condition number of ``J_p^T`` from its LU
+    (:func:`~hexapod_pin._kernels.projections.cond1_from_lu`: the forces' in ``platform_forces_batch``, the forward
+    dynamics' in ``platform_forward``). Since ``cond_2 <= 6 cond_1`` for 6 x 6 matrices,
     a sample with ``6 cond_1`` below the threshold is accepted as it is; only the others need the SVD.
     """
     doubt = np.flatnonzero(~(6.0 * cond_1 < PARALLEL_SINGULAR_COND))

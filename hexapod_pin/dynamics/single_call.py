@@ -115,7 +115,7 @@ def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray, Ab: np.ndarray) 
     """:func:`_result` of one sample in the single-call buffer ``ss`` (:func:`_state_1`, :func:`_fast_state`;
     ``A``, ``Ab``: C-contiguous writable ``(6,)``, zeros when absent): the same calls (``crba``, ``rnea``, the
     compiled projections and forces), without the batch's loops and chunks; the single-sample inverse and platform
-    dynamics' one path, the result's fields set in one step."""
+    dynamics' one path; the result's fields are views of the row, made when first read."""
     M_t, h_t, g_t, gravity = _tree_terms_1(hm, ss)
     sd = np.empty(SD_SIZE)
     single_sample_terms(ss.ws, hm.ci, M_t, h_t, g_t, gravity, A, Ab, hm.design.pitch, sd)
