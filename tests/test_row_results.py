@@ -159,3 +159,17 @@ def test_forward_dynamics_single_equals_batch_bit_for_bit(spindle, moving_base, 
         assert np.array_equal(batch, single)
         back = hp.inverse_dynamics(hm, P, V, batch, *base).servo_moments
         assert np.max(np.abs(back - T)) <= 1e-9 * np.max(np.abs(T))
+
+
+def test_the_workspace_bounds_the_condition_number_of_J_p() -> None:
+    """``HexapodModel.workspace_cond_bound`` (which lets the single-sample forward dynamics skip its singular-``J_p``
+    check when the workspace is checked) bounds the 2-norm condition number of ``J_p`` at every pose that
+    ``check_pose`` accepts (numpy's SVD), for the reference and a design with a loose condition limit."""
+    rng = np.random.default_rng(30)
+    for design in (DESIGN, DESIGN.replace(max_condition_number=1e4, u_joint_limit=1.5, spherical_joint_limit=1.5)):
+        hm = hp.HexapodModel(design)
+        poses = design.home_pose + rng.uniform(-1, 1, (400, 6)) * [0.1, 0.1, 0.08, 0.6, 0.6, 0.6]
+        inside = poses[hp.workspace_margins(design, poses).inside]
+        assert len(inside) > 20
+        cond = np.linalg.cond(hp.platform_jacobian(design, inside))
+        assert np.all(cond <= hm.workspace_cond_bound) and hm.workspace_cond_bound < 1e8

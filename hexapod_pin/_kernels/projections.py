@@ -181,23 +181,26 @@ def cond1_from_lu(J, LU, piv, e, x) -> float:
 
 
 @njit(cache=True, no_cfunc_wrapper=True)
-def platform_forward(S_P, S_B, M_t, h_t, J_p, tau, pitch, A_B, moving, ci, out) -> float:
+def platform_forward(S_P, S_B, M_t, h_t, J_p, tau, pitch, A_B, moving, ci, out, check_cond) -> float:
     """The forward dynamics of one sample: ``out (6,) = M^-1 (J_p^T tau / pitch - S_P^T h_t - M_B A_B)`` with
     ``M = S_P^T M_t S_P`` and ``M_B A_B = S_P^T M_t S_B A_B`` (only when ``moving``), from the tree's
     ``M_t = crba(q)`` and ``h_t = rnea(q, v, c)`` alone: ``S_P^T h_t = G + g`` (:func:`platform_terms`), so that
     neither ``G`` and ``g`` apart nor a gravity call is needed.
 
     Returns the 1-norm condition number of ``J_p^T`` (:func:`cond1_from_lu`; ``inf`` when singular) for the
-    caller's singular-``J_p`` check, or ``-1.0`` when ``M`` is exactly singular (``out`` is then not written)."""
+    caller's singular-``J_p`` check (``1.0`` without ``check_cond``: the caller knows a bound), or ``-1.0`` when
+    ``M`` is exactly singular (``out`` is then not written)."""
     nv = M_t.shape[0]
     lo, hi = _pattern_offsets(ci)[2:]
     MS, M = np.empty((nv, 6)), np.empty((6, 6))
     LU, piv = np.empty((6, 6)), np.empty(6, dtype=np.int64)
     rhs, e, x = np.empty(6), np.empty(6), np.empty(6)
-    for i in range(6):
-        for j in range(6):
-            LU[i, j] = J_p[j, i]
-    cond = cond1_from_lu(J_p, LU, piv, e, x) if lu_factor6(LU, piv) else np.inf
+    cond = 1.0
+    if check_cond:
+        for i in range(6):
+            for j in range(6):
+                LU[i, j] = J_p[j, i]
+        cond = cond1_from_lu(J_p, LU, piv, e, x) if lu_factor6(LU, piv) else np.inf
     project(S_P, h_t, rhs)
     for i in range(6):
         acc = 0.0
@@ -230,7 +233,7 @@ def platform_forward_batch(S_P, S_B, M_t, h_t, J_p, tau, pitch, A_B, moving, ci,
     ``moving``) except ``ci``; ``cond (N,)``. ``False`` if an ``M`` is exactly singular (``out`` incomplete)."""
     for k in range(S_P.shape[0]):
         c = platform_forward(S_P[k], S_B[k], M_t[k], h_t[k], J_p[k], tau[k], pitch, A_B[k if moving else 0], moving,
-                             ci, out[k])  # fmt: skip
+                             ci, out[k], True)  # fmt: skip
         if c < 0.0:
             return False
         cond[k] = c

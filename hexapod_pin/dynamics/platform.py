@@ -269,8 +269,10 @@ def forward_dynamics(
         moving = base_acceleration is not None
         Ab = base_acceleration.reshape(6) if moving else _ZERO_6  # type: ignore[union-attr]
         out = np.empty((1, 6))
+        # the workspace check bounds cond_2(J_p) (HexapodModel.workspace_cond_bound): then no singular-J_p check
+        check_cond = not (check_workspace and hm.workspace_cond_bound < PARALLEL_SINGULAR_COND)
         cond = platform_forward(ss.S_P, ss.S_B, M_t, h_t, ss.J_p, servo_moments.reshape(6), hm.design.pitch, Ab,  # type: ignore[union-attr]
-                                moving, hm.ci, out[0])  # fmt: skip
+                                moving, hm.ci, out[0], check_cond)  # fmt: skip
         if not 6.0 * cond < PARALLEL_SINGULAR_COND:
             _check_singular(np.array([cond]), ss.J_p[None])
         if cond > 0.0:

@@ -19,7 +19,15 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .._checks import as_array, as_scalar, as_vector, broadcast_batch, require_design, require_finite
+from .._checks import (
+    LIMIT_TOLERANCE,
+    as_array,
+    as_scalar,
+    as_vector,
+    broadcast_batch,
+    require_design,
+    require_finite,
+)
 from .._kernels.layout import CF_SIZE, CI_SIZE, TreeConstants, pack_constants
 from .._kernels.tree import (
     LEG_COLUMNS,
@@ -120,6 +128,11 @@ class HexapodModel(ConstrainedDynamics):
         self._quaternions = [("platform", self.platform_q + 3)] + ([("base", self.base_q + 3)] if moving_base else [])
         #: d(stroke coordinate)/d(b): 1 for prismatic variants, 1/P for the helical one.
         self.stroke_scale = 1.0 / design.pitch if spindle == "helical" else 1.0
+        L = design.characteristic_length
+        #: An upper bound on the 2-norm condition number of ``J_p`` at every pose the workspace check accepts: the
+        #: scaled ``J_p``'s limit (``max_condition_number``, with the round-off allowance) times the condition number
+        #: of the scaling ``diag(1, 1, 1, L, L, L)``.
+        self.workspace_cond_bound = design.max_condition_number * (1.0 + LIMIT_TOLERANCE) * max(L, 1.0 / L)
         self.tip_frames = np.array([m.getFrameId(f"leg{i}_tip") for i in range(6)], dtype=int)
         self.anchor_frames = np.array([m.getFrameId(f"leg{i}_anchor") for i in range(6)], dtype=int)
         self.constraint_models = pin.StdVec_RigidConstraintModel()
