@@ -238,15 +238,20 @@ def test_compiled_margins_equal_the_report_inside_and_beyond_the_workspace(desig
         assert got == expected
 
 
-#: Designs and pose spreads where each limit binds somewhere (the reference's stroke and spherical joints, a tight
-#: U-joint, a tight condition number, and wide joint limits at large tilts for the legs' clearance).
+#: Designs, pose spreads and base spreads where each limit binds somewhere (the reference's stroke and spherical
+#: joints, a tight U-joint, a tight condition number, wide joint limits at large tilts for the legs' clearance to each
+#: other and to the platform plate, and a wide stroke under a strongly tilted base for the base plate's).
+_SMALL_BASE = [0.02, 0.02, 0.02, 0.05, 0.05, 0.05]
+_WIDE = {"u_joint_limit": 1.5, "spherical_joint_limit": 1.5, "max_condition_number": 1e6, "min_leg_clearance": 0.0}
 _GATE_CASES = {
-    "reference": ({}, [0.1, 0.1, 0.08, 0.5, 0.5, 0.5]),
-    "tight U-joint": ({"u_joint_limit": 0.25}, [0.1, 0.1, 0.08, 0.5, 0.5, 0.5]),
-    "tight condition": ({"max_condition_number": 3.2}, [0.1, 0.1, 0.08, 0.5, 0.5, 0.5]),
-    "wide joints": (
-        {"u_joint_limit": 1.5, "spherical_joint_limit": 1.5, "max_condition_number": 1e6, "min_leg_clearance": 0.0},
+    "reference": ({}, [0.1, 0.1, 0.08, 0.5, 0.5, 0.5], _SMALL_BASE),
+    "tight U-joint": ({"u_joint_limit": 0.25}, [0.1, 0.1, 0.08, 0.5, 0.5, 0.5], _SMALL_BASE),
+    "tight condition": ({"max_condition_number": 3.2}, [0.1, 0.1, 0.08, 0.5, 0.5, 0.5], _SMALL_BASE),
+    "wide joints": (_WIDE, [0.1, 0.1, 0.08, 0.8, 0.8, 0.6], _SMALL_BASE),
+    "tilted base": (
+        {**_WIDE, "leg_length_min": 0.3, "leg_length_max": 1.5},
         [0.1, 0.1, 0.08, 0.8, 0.8, 0.6],
+        [0.1, 0.1, 0.1, 0.9, 0.9, 0.3],
     ),
 }
 
@@ -267,14 +272,17 @@ def test_the_single_samples_gate_is_a_lower_bound_of_the_margin(moving):
 
     rng = np.random.default_rng(21)
     zero, seen = np.zeros(6), set()
-    for change, spread in _GATE_CASES.values():
+    for change, spread, base_spread in _GATE_CASES.values():
         design = HexapodDesign.default().replace(**change)
         hm = HexapodModel(design)
         dc, ws = design_constants(design), hm.single_call_state.ws
         poses = design.home_pose + rng.uniform(-1, 1, (200, 6)) * spread
-        bases = rng.uniform(-1, 1, (200, 6)) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05] * moving
+        bases = rng.uniform(-1, 1, (200, 6)) * np.array(base_spread) * moving
         rep = workspace_margins(design, poses, bases if moving else None)
         seen |= {LIMITS[k] for k in rep.limiting}
+        at_clearance = rep.limiting == LIMITS.index("leg_clearance")
+        legs = np.maximum(rep.limiting_leg, 0)
+        seen |= {f"partner {p}" for p in rep.clearance_partner[np.arange(200), legs][at_clearance]}
         gate = np.array([single_sample_state(p, zero, zero, z, zero, zero, True, dc, hm.cf, hm.ci, ws)
                          for p, z in zip(poses, bases, strict=True)])  # fmt: skip
         assert np.all(gate <= rep.margin + 1e-12)
@@ -289,4 +297,5 @@ def test_the_single_samples_gate_is_a_lower_bound_of_the_margin(moving):
         exact_cond = (c_max - rep.condition_number) / (c_max - 1.0)
         expected = np.minimum(others, np.where(by_bound > FAST_MARGIN_GUARD, by_bound, exact_cond))
         assert np.max(np.abs(gate - expected)) <= 1e-9
-    assert seen == set(LIMITS)
+    plates = {"partner 7"} | ({"partner 6"} if moving else set())  # the platform plate; the base plate under a tilt
+    assert set(LIMITS) <= seen and plates <= seen
