@@ -19,15 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .._checks import (
-    LIMIT_TOLERANCE,
-    as_array,
-    as_scalar,
-    as_vector,
-    broadcast_batch,
-    require_design,
-    require_finite,
-)
+from .._checks import LIMIT_TOLERANCE, as_array, as_scalar, as_vector, broadcast_batch, require_design, require_finite
 from .._kernels.layout import CF_SIZE, CI_SIZE, TreeConstants, pack_constants
 from .._kernels.tree import (
     LEG_COLUMNS,
