@@ -27,6 +27,7 @@ real-time loops (controller, plant): no checks but shapes, reused buffers, one `
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 
 import numpy as np
 import pinocchio as pin
@@ -137,29 +138,34 @@ def _result(hm: HexapodModel, st: _States, A: np.ndarray | None, Ab: np.ndarray 
         return _result_1(hm, ss, _ZERO_6 if A is None else c(A.reshape(6)), _ZERO_6 if Ab is None else c(Ab.reshape(6)))
     M, M_B = np.empty((n, 6, 6)), np.empty((n, 6, 6))
     G, g = np.empty((n, 6)), np.empty((n, 6))
-    chunk = max(1, min(n, _CHUNK))  # the tree terms of a chunk of samples, then one compiled projection per chunk
-    M_t = np.empty((chunk, nv, nv))
     up, shortcut = _gravity_shortcut(hm)
     g_t = np.empty((n, 0 if shortcut else nv))  # a moving base needs no gravity call (platform_terms)
     h_t = _rnea_batch(hm, st.q, st.v, st.c)
-    crba, gravity, conv = pin.crba, pin.computeGeneralizedGravity, hm.crba_convention
-    for k0 in range(0, n, chunk):
-        k1 = min(n, k0 + chunk)
-        Q = st.q[k0:k1]
-        for j in range(k1 - k0):
-            M_t[j] = crba(m, d, Q[j], conv)
-            if not shortcut:
-                g_t[k0 + j] = gravity(m, d, Q[j])
-        platform_terms_batch(
-            st.S_P[k0:k1], st.S_B[k0:k1], M_t[: k1 - k0], h_t[k0:k1], g_t[k0:k1], up, hm.ci,
-            M[k0:k1], M_B[k0:k1], G[k0:k1], g[k0:k1],
-        )  # fmt: skip
+    for s, M_t in _crba_chunks(hm, st.q):
+        if not shortcut:
+            for k in range(s.start, s.stop):
+                g_t[k] = pin.computeGeneralizedGravity(m, d, st.q[k])
+        platform_terms_batch(st.S_P[s], st.S_B[s], M_t, h_t[s], g_t[s], up, hm.ci, M[s], M_B[s], G[s], g[s])
     J_p = st.J_p
     zero = np.zeros((n, 6))
     F, cond = np.empty((n, 6)), np.empty(n)
     platform_forces_batch(M, M_B, G, g, zero if A is None else A, zero if Ab is None else Ab, J_p, F, cond)
     _check_singular(cond, J_p)  # the workspace check (if asked for) bounds the scaled condition number much lower
     return DynamicsResult(F=F, servo_moments=hm.design.pitch * F, M=M, M_B=M_B, G=G, g=g, J_p=J_p)
+
+
+def _crba_chunks(hm: HexapodModel, q: np.ndarray) -> Iterator[tuple[slice, np.ndarray]]:
+    """The tree's mass matrices ``crba(q_k)`` (in the model's faster convention) chunk by chunk of at most
+    :data:`_CHUNK` samples: ``(s, M_t)`` with ``M_t (len(s), nv, nv)`` those of ``q[s]``, one buffer reused (a
+    chunk's compiled projection reads it before the next)."""
+    m, d, conv = hm.model, hm.data, hm.crba_convention
+    n = q.shape[0]
+    M_t = np.empty((max(1, min(n, _CHUNK)), hm.nv, hm.nv))
+    for k0 in range(0, n, _CHUNK):
+        s = slice(k0, min(n, k0 + _CHUNK))
+        for j, k in enumerate(range(s.start, s.stop)):
+            M_t[j] = pin.crba(m, d, q[k], conv)
+        yield s, M_t[: s.stop - s.start]
 
 
 def _rnea_batch(hm: HexapodModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -181,20 +187,14 @@ def mass_matrix(
     """The platform mass matrix ``M(q, z)``, ``(N, 6, 6)``."""
     hm = as_model(model)
     ss = _fast_state(hm, pose, _ZERO_6, None, base_pose, None, None, check_workspace)
-    m, d, conv = hm.model, hm.data, hm.crba_convention
     if ss is not None:
         M = np.empty((1, 6, 6))
-        platform_mass(ss.S_P, pin.crba(m, d, ss.q, conv), hm.ci, M[0])
+        platform_mass(ss.S_P, pin.crba(hm.model, hm.data, ss.q, hm.crba_convention), hm.ci, M[0])
         return M
     st = _state(hm, pose, _ZERO_6, base_pose, None, check_workspace)
-    n = st.q.shape[0]
-    M, chunk = np.empty((n, 6, 6)), max(1, min(n, _CHUNK))
-    M_t = np.empty((chunk, hm.nv, hm.nv))
-    for k0 in range(0, n, chunk):  # crba for a chunk of samples, then one compiled projection
-        k1 = min(n, k0 + chunk)
-        for j in range(k1 - k0):
-            M_t[j] = pin.crba(m, d, st.q[k0 + j], conv)
-        platform_mass_batch(st.S_P[k0:k1], M_t[: k1 - k0], hm.ci, M[k0:k1])
+    M = np.empty((st.q.shape[0], 6, 6))
+    for s, M_t in _crba_chunks(hm, st.q):  # crba for a chunk of samples, then one compiled projection
+        platform_mass_batch(st.S_P[s], M_t, hm.ci, M[s])
     return M
 
 
@@ -299,17 +299,9 @@ def _forward_batch(
     """The forward dynamics of a batch of tree states into ``out (N, 6)`` and ``cond (N,)``
     (:func:`~hexapod_pin._kernels.projections.platform_forward_batch`): ``rnea`` for the batch, then ``crba`` and
     one compiled call per chunk of samples. ``False`` if an ``M`` is exactly singular."""
-    m, d, conv = hm.model, hm.data, hm.crba_convention
-    n = st.q.shape[0]
     h_t = _rnea_batch(hm, st.q, st.v, st.c)
-    chunk = max(1, min(n, _CHUNK))
-    M_t = np.empty((chunk, hm.nv, hm.nv))
-    for k0 in range(0, n, chunk):
-        k1 = min(n, k0 + chunk)
-        for j in range(k1 - k0):
-            M_t[j] = pin.crba(m, d, st.q[k0 + j], conv)
-        s = slice(k0, k1)
-        if not platform_forward_batch(st.S_P[s], st.S_B[s], M_t[: k1 - k0], h_t[s], st.J_p[s], tau[s],
+    for s, M_t in _crba_chunks(hm, st.q):
+        if not platform_forward_batch(st.S_P[s], st.S_B[s], M_t, h_t[s], st.J_p[s], tau[s],
                                       hm.design.pitch, _ZERO_1 if Ab is None else Ab[s], Ab is not None, hm.ci,
                                       out[s], cond[s]):  # fmt: skip
             return False
