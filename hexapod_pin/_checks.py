@@ -177,6 +177,23 @@ def as_vectors_quick(names: tuple[str, ...], values: tuple[object, ...], size: i
 _F64 = np.dtype(np.float64)
 
 
+def one_sample(x: object) -> np.ndarray | None:
+    """``x`` as a C-contiguous writable ``float64`` array ``(6,)`` when it is a C-contiguous ``float64`` array
+    ``(6,)`` or ``(1, 6)``: ``x`` itself (a view for ``(1, 6)``), or a copy when it is read-only (a design's
+    ``home_pose``: see :func:`writable`); ``None`` for anything else. The single calls' fast paths take it; their
+    full paths convert the rest or name the problem. The values are not checked."""
+    if type(x) is not np.ndarray or x.dtype is not _F64 or x.size != 6:
+        return None
+    f = x.flags
+    if not f.c_contiguous:
+        return None
+    if x.ndim != 1:
+        if x.ndim != 2 or x.shape[1] != 6:
+            return None
+        x = x.reshape(6)
+    return x if f.writeable else x.copy()
+
+
 def as_array_quick(x: object, name: str, tail: tuple[int, ...]) -> np.ndarray:
     """:func:`as_array` with its checks done in line when ``x`` already is a small ``float64`` array of the right
     trailing shape and admissible values (the common case of a single call; ``x`` itself is returned, as

@@ -173,3 +173,28 @@ def test_the_workspace_bounds_the_condition_number_of_J_p() -> None:
         assert len(inside) > 20
         cond = np.linalg.cond(hp.platform_jacobian(design, inside))
         assert np.all(cond <= hm.workspace_cond_bound) and hm.workspace_cond_bound < 1e8
+
+
+def test_read_only_inputs_take_the_single_sample_path_bit_for_bit() -> None:
+    """Read-only inputs (a design's ``home_pose``, frozen arrays) give the single calls exactly what writable copies
+    give (the fast path copies them, ``_checks.one_sample``), and the compiled calls see only writable arrays: no
+    read-only specialisation of the single-sample kernels is compiled."""
+    from hexapod_pin._kernels.projections import platform_forward
+    from hexapod_pin._kernels.single_sample import single_sample_state, single_sample_terms
+
+    hm = hp.HexapodModel(DESIGN)
+    rng = np.random.default_rng(9)
+    twist, acc = rng.uniform(-0.1, 0.1, 6), rng.uniform(-1.0, 1.0, 6)
+    frozen = [np.array(x) for x in (DESIGN.home_pose, twist, acc, BASE, 0.5 * twist, acc)]
+    for x in frozen:
+        x.flags.writeable = False
+    pose_r, twist_r, acc_r, base_r, btw_r, bacc_r = frozen
+    for base in ((), (BASE, 0.5 * twist, acc)):
+        base_r_ = (base_r, btw_r, bacc_r) if base else ()
+        args = (DESIGN.home_pose.copy(), twist, acc, *base)
+        one, ro = hp.inverse_dynamics(hm, *args), hp.inverse_dynamics(hm, pose_r, twist_r, acc_r, *base_r_)
+        assert all(np.array_equal(getattr(one, f.name), getattr(ro, f.name)) for f in dataclasses.fields(one))
+        assert np.array_equal(hp.forward_dynamics(hm, *args), hp.forward_dynamics(hm, pose_r, twist_r, acc_r, *base_r_))
+        assert np.array_equal(hp.mass_matrix(hm, args[0]), hp.mass_matrix(hm, pose_r))
+    for kernel in (single_sample_state, single_sample_terms, platform_forward):
+        assert not any("readonly" in str(sig) for sig in kernel.signatures), kernel

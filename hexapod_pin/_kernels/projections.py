@@ -192,7 +192,7 @@ def platform_forward(S_P, S_B, M_t, h_t, J_p, tau, pitch, A_B, moving, ci, out, 
     ``M`` is exactly singular (``out`` is then not written)."""
     nv = M_t.shape[0]
     lo, hi = _pattern_offsets(ci)[2:]
-    MS, M = np.empty((nv, 6)), np.empty((6, 6))
+    MS = np.empty((nv, 6))
     LU, piv = np.empty((6, 6)), np.empty(6, dtype=np.int64)
     rhs, e, x = np.empty(6), np.empty(6), np.empty(6)
     cond = 1.0
@@ -215,10 +215,7 @@ def platform_forward(S_P, S_B, M_t, h_t, J_p, tau, pitch, A_B, moving, ci, out, 
                 w += MS[i, c] * A_B[c]
             for r in range(6):
                 rhs[r] -= S_P[i, r] * w
-    platform_mass(S_P, M_t, ci, M)
-    for i in range(6):
-        for j in range(6):
-            LU[i, j] = M[i, j]
+    platform_mass(S_P, M_t, ci, LU)  # M, factorised in place
     if not lu_factor6(LU, piv):
         return -1.0
     lu_solve6(LU, piv, rhs, x)

@@ -94,9 +94,9 @@ def platform_dynamics(
 ) -> DynamicsResult:
     """``M, M_B, G, g, J_p`` at platform (and base) states; ``F`` is the force for zero accelerations."""
     hm = as_model(model)
-    ss = _fast_state(hm, pose, twist, None, base_pose, base_twist, None, check_workspace)
-    if ss is not None:
-        return _result_1(hm, ss, _ZERO_6, _ZERO_6)
+    fs = _fast_state(hm, pose, twist, None, base_pose, base_twist, None, check_workspace)
+    if fs is not None:
+        return _result_1(hm, fs.state, _ZERO_6, _ZERO_6)
     st = _state(hm, pose, twist, base_pose, base_twist, check_workspace)
     return _result(hm, st, None, None)
 
@@ -186,9 +186,9 @@ def mass_matrix(
 ) -> np.ndarray:
     """The platform mass matrix ``M(q, z)``, ``(N, 6, 6)``."""
     hm = as_model(model)
-    ss = _fast_state(hm, pose, _ZERO_6, None, base_pose, None, None, check_workspace)
-    if ss is not None:
-        M = np.empty((1, 6, 6))
+    fs = _fast_state(hm, pose, _ZERO_6, None, base_pose, None, None, check_workspace)
+    if fs is not None:
+        ss, M = fs.state, np.empty((1, 6, 6))
         platform_mass(ss.S_P, pin.crba(hm.model, hm.data, ss.q, hm.crba_convention), hm.ci, M[0])
         return M
     st = _state(hm, pose, _ZERO_6, base_pose, None, check_workspace)
@@ -224,10 +224,9 @@ def inverse_dynamics(
         InputError, WorkspaceError, SingularityError.
     """
     hm = as_model(model)
-    ss = _fast_state(hm, pose, twist, acceleration, base_pose, base_twist, base_acceleration, check_workspace)
-    if ss is not None:
-        Ab = None if base_acceleration is None else base_acceleration.reshape(6)  # type: ignore[union-attr]
-        return _result_1(hm, ss, acceleration.reshape(6), _ZERO_6 if Ab is None else Ab)  # type: ignore[union-attr]
+    fs = _fast_state(hm, pose, twist, acceleration, base_pose, base_twist, base_acceleration, check_workspace)
+    if fs is not None:
+        return _result_1(hm, *fs)
     p = pose_batch(pose, "pose")
     n = p.shape[0]
     A = pose_batch(acceleration, "acceleration", n)
@@ -262,17 +261,17 @@ def forward_dynamics(
     ``A = M^-1 (J_p^T F - M_B A_B - G - g)`` with ``F = servo_moments / P``.
     """
     hm = as_model(model)
-    ss = _fast_state(hm, pose, twist, servo_moments, base_pose, base_twist, base_acceleration, check_workspace)
-    if ss is not None:  # one sample, every value checked (the moments and the base acceleration too)
+    fs = _fast_state(hm, pose, twist, servo_moments, base_pose, base_twist, base_acceleration, check_workspace)
+    if fs is not None:  # one sample, every value checked (the moments and the base acceleration too)
+        ss, tau, Ab = fs
         m, d = hm.model, hm.data
         M_t, h_t = pin.crba(m, d, ss.q, hm.crba_convention), pin.rnea(m, d, ss.q, ss.v, ss.a)
         moving = base_acceleration is not None
-        Ab = base_acceleration.reshape(6) if moving else _ZERO_6  # type: ignore[union-attr]
         out = np.empty((1, 6))
         # the workspace check bounds cond_2(J_p) (HexapodModel.workspace_cond_bound): then no singular-J_p check
         check_cond = not (check_workspace and hm.workspace_cond_bound < PARALLEL_SINGULAR_COND)
-        cond = platform_forward(ss.S_P, ss.S_B, M_t, h_t, ss.J_p, servo_moments.reshape(6), hm.design.pitch, Ab,  # type: ignore[union-attr]
-                                moving, hm.ci, out[0], check_cond)  # fmt: skip
+        cond = platform_forward(ss.S_P, ss.S_B, M_t, h_t, ss.J_p, tau, hm.design.pitch, Ab, moving, hm.ci, out[0],
+                                check_cond)  # fmt: skip
         if not 6.0 * cond < PARALLEL_SINGULAR_COND:
             _check_singular(np.array([cond]), ss.J_p[None])
         if cond > 0.0:

@@ -5,12 +5,12 @@ same values as the batched path of :mod:`hexapod_pin.dynamics.platform` (bit for
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from .._checks import LIMIT_TOLERANCE
+from .._checks import LIMIT_TOLERANCE, one_sample
 from .._kernels.layout import SD_COND, SD_FIELDS, SD_G, SD_J_P, SD_SIZE
 from .._kernels.margins import FAST_MARGIN_GUARD
 from .._kernels.single_sample import single_sample_state, single_sample_terms
@@ -62,21 +62,23 @@ def _fast_state(
     base_twist: object | None,
     base_acc: object | None,
     check_workspace: bool,
-) -> SampleState | None:
-    """The single-sample state (the model's single-call buffer) when every input given is a contiguous ``float64``
-    array ``(6,)`` or ``(1, 6)`` and the model takes the base motion given: one compiled call checks the values,
-    the workspace and builds the tree state (:func:`~hexapod_pin._kernels.single_sample.single_sample_state`). ``None``
-    for anything else, or for a bad value: the caller's checks, in their order, then name the problem. ``acc`` and
-    ``base_acc`` are only checked (the tree state has zero accelerations)."""
-    pose, twist = _one(pose), _one(twist)
+) -> FastSample | None:
+    """The single-sample state (the model's single-call buffer), with ``acc`` and ``base_acc`` as checked ``(6,)``
+    arrays (zeros when absent), when every input given is a contiguous ``float64``
+    array ``(6,)`` or ``(1, 6)`` (:func:`~hexapod_pin._checks.one_sample`; a read-only one is copied) and the model
+    takes the base motion given: one compiled call checks the values, the workspace and builds the tree state
+    (:func:`~hexapod_pin._kernels.single_sample.single_sample_state`). ``None`` for anything else, or for a bad
+    value: the caller's checks, in their order, then name the problem. ``acc`` and ``base_acc`` are only checked (the
+    tree state has zero accelerations)."""
+    pose, twist = one_sample(pose), one_sample(twist)
     if pose is None or twist is None:
         return None
     z6 = _ZERO_6
-    acc = z6 if acc is None else _one(acc)
+    acc = z6 if acc is None else one_sample(acc)
     moving = base_pose is not None
-    base_pose = z6 if base_pose is None else _one(base_pose)
-    base_twist = z6 if base_twist is None else _one(base_twist)
-    base_acc = z6 if base_acc is None else _one(base_acc)
+    base_pose = z6 if base_pose is None else one_sample(base_pose)
+    base_twist = z6 if base_twist is None else one_sample(base_twist)
+    base_acc = z6 if base_acc is None else one_sample(base_acc)
     if acc is None or base_pose is None or base_twist is None or base_acc is None:
         return None
     if not hm.moving_base and not (base_pose is z6 and base_twist is z6 and base_acc is z6):
@@ -92,23 +94,16 @@ def _fast_state(
         b = ss.legs[:, 0]
         if not b.min() > 0.0:
             refuse_zero_length(b[None])
-    return ss
+    return FastSample(ss, acc, base_acc)
 
 
-_F64 = np.dtype(np.float64)
+class FastSample(NamedTuple):
+    """:func:`_fast_state`'s result: the single-call buffer and the checked accelerations ``(6,)`` (C-contiguous,
+    writable; zeros when absent) that the callers pass on to the compiled calls."""
 
-
-def _one(x: object) -> np.ndarray | None:
-    """``x`` as a ``(6,)`` view when it is a C-contiguous writable ``float64`` array ``(6,)`` or ``(1, 6)``, else
-    ``None``."""
-    if type(x) is not np.ndarray or x.dtype is not _F64 or x.size != 6:
-        return None
-    f = x.flags
-    if not (f.c_contiguous and f.writeable):
-        return None
-    if x.ndim == 1:
-        return x
-    return x.reshape(6) if x.ndim == 2 and x.shape[1] == 6 else None
+    state: SampleState
+    acc: np.ndarray
+    base_acc: np.ndarray
 
 
 def _result_1(hm: HexapodModel, ss: SampleState, A: np.ndarray, Ab: np.ndarray) -> DynamicsResult:

@@ -26,7 +26,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .._checks import LIMIT_TOLERANCE, as_array, require_design, writable
+from .._checks import LIMIT_TOLERANCE, as_array, one_sample, require_design, writable
 from .._kernels.layout import WM_B, WM_CLEAR, WM_COND, WM_MARGIN, WM_NORM, WM_S, WM_SIZE, WM_STROKE, WM_U
 from .._kernels.margins import FAST_MARGIN_GUARD, margins_batch, smallest_margins_batch
 from .._numbers import bounded_small
@@ -240,13 +240,13 @@ def _one_pose_inside(design: object, pose: object, base_pose: object | None) -> 
     the inputs and names the problem."""
     if not isinstance(design, HexapodDesign):
         return None
-    p = _vector6(pose)
-    if p is None or not bounded_small(p):
+    p = one_sample(pose)  # a pose (1, 6) keeps its batch axis: the full path
+    if p is None or pose.ndim != 1 or not bounded_small(p):  # type: ignore[union-attr]
         return None
     z = _NO_BASE
     if base_pose is not None:
-        zb = _vector6(base_pose)
-        if zb is None or not bounded_small(zb):
+        zb = one_sample(base_pose)
+        if zb is None or base_pose.ndim != 1 or not bounded_small(zb):  # type: ignore[union-attr]
             return None
         z = zb.reshape(1, 6)
     f, i = np.empty((1, WM_SIZE)), np.empty((1, 8), dtype=np.int64)
@@ -255,20 +255,6 @@ def _one_pose_inside(design: object, pose: object, base_pose: object | None) -> 
     if not f[0, WM_MARGIN] >= -LIMIT_TOLERANCE:
         return None
     return row_result(_OnePoseReport, (f[0], i[0]))  # type: ignore[return-value]
-
-
-def _vector6(x: object) -> np.ndarray | None:
-    """``x`` when it is a C-contiguous ``float64`` array ``(6,)`` (a writable copy when it is read-only, as a
-    design's ``home_pose``: see :func:`~hexapod_pin._checks.writable`), else ``None``."""
-    if type(x) is not np.ndarray or x.dtype is not _F64 or x.shape != _S6:
-        return None
-    f = x.flags
-    if not f.c_contiguous:
-        return None
-    return x if f.writeable else x.copy()
-
-
-_F64, _S6 = np.dtype(np.float64), (6,)
 
 
 def limit_bounds(design: HexapodDesign) -> tuple[float, float, float, float]:
